@@ -11,10 +11,14 @@ from __future__ import annotations
 import os
 import shutil
 import struct
+from collections import defaultdict
 from collections.abc import Iterable, Mapping
+from functools import partial
+from io import BytesIO
 from pathlib import Path
 
-from rosbags.rosbag2 import StoragePlugin, Writer
+from rosbags.rosbag2 import CompressionMode, StoragePlugin, Writer
+from rosbags.rosbag2.storage_mcap import McapWriter, PendingChunk
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from rosbags.typesys.store import Typestore
 
@@ -22,6 +26,52 @@ from edtsc_common.errors import BagError
 from edtsc_common.topics import CONTRACT, Topic
 
 _STAMP = struct.Struct("<iI")
+# MCAP Message record header (mcap.dev/spec, opcode 0x05): opcode uint8, record length uint64, channel_id uint16,
+# sequence uint32, log_time uint64, publish_time uint64; the record length counts the 22 bytes after the length
+_MESSAGE_RECORD = struct.Struct("<BQHIQQ")
+_MESSAGE_RECORD_FIELDS = 22
+# rosbags' McapWriter closes a chunk once it holds more than 1 MiB (storage_mcap.McapWriter.write)
+_CHUNK_LIMIT = 2**20
+
+
+def _close_chunk(storage: McapWriter) -> None:
+    """rosbags' ``McapWriter.close_chunk``, record for record, with each channel's Message Index packed in one
+    struct call: rosbags writes it one uint64 at a time, 10 ms for a 1 MiB chunk (15 us per step of a run).
+
+    Records (mcap.dev/spec): Chunk (0x06: start, end, uncompressed size, CRC 0 as rosbags leaves it, compression,
+    records), then one Message Index (0x07: channel id, (log time, offset) pairs) per channel, then the Chunk Index
+    (0x08) kept for the summary section, exactly as rosbags builds it.
+    """
+    chunk = storage.chunk
+    records = chunk.bio.getvalue()
+    compressed = storage.compressor(records)
+    compression = storage.compression.encode()
+    compression_field = struct.pack("<I", len(compression)) + compression
+    body = (struct.pack("<QQQI", chunk.message_start_time, chunk.message_end_time, len(records), 0)
+            + compression_field + struct.pack("<Q", len(compressed)))
+    out = storage.bio
+    chunk_start = out.tell()
+    out.write(struct.pack("<BQ", 0x06, len(body) + len(compressed)))
+    out.write(body)
+    out.write(compressed)
+    chunk_end = out.tell()
+    offsets: list[tuple[int, int]] = []
+    for cid, entries in chunk.msgs.items():
+        offsets.append((cid, out.tell()))
+        flat = [value for entry in entries for value in entry]
+        index = struct.pack(f"<HI{len(flat)}Q", cid, 8 * len(flat), *flat)
+        out.write(struct.pack("<BQ", 0x07, len(index)))
+        out.write(index)
+    chunk_index = BytesIO()
+    chunk_index.write(struct.pack("<QQQQI", chunk.message_start_time, chunk.message_end_time, chunk_start,
+                                  chunk_end - chunk_start, 10 * len(offsets)))
+    for cid, offset in offsets:
+        chunk_index.write(struct.pack("<HQ", cid, offset))
+    chunk_index.write(struct.pack("<Q", out.tell() - chunk_end))
+    chunk_index.write(compression_field)
+    chunk_index.write(struct.pack("<QQ", len(compressed), len(records)))
+    storage.chunks.append(chunk_index)
+    storage.chunk = PendingChunk(2**63 - 1, 0, BytesIO(), defaultdict(list))
 _typestore: Typestore | None = None
 
 
@@ -79,21 +129,82 @@ def open_partial_writer(path: Path | str) -> tuple[Path, Path, Writer]:
 
 
 class BagRecorder:
-    """Records raw CDR messages of the contract topics into ``path`` (MCAP), atomically."""
+    """Records raw CDR messages of the contract topics into ``path`` (MCAP), atomically.
+
+    rosbags' ``Writer.write`` costs about 4 us a message (a list search for the connection, and the record built
+    in a fresh BytesIO field by field); at 14 messages per 5 ms step that was a third of the in-process engine's
+    time. :meth:`write` and :meth:`write_step` append the very same Message record to rosbags' pending chunk with
+    one struct.pack and keep the same bookkeeping (chunk index, time ranges, channel statistics, message counts),
+    so the file is byte for byte what rosbags would write (tests/bringup/test_bagio.py compares the two) while
+    rosbags still writes everything else: header, schemas, channels, chunk and summary records, metadata.yaml.
+    This leans on rosbags' McapWriter internals, hence the exact pin in requirements.lock.
+    """
 
     def __init__(self, path: Path | str, *, topics: Iterable[Topic] = CONTRACT, custom: Mapping[str, str] = ()):
         self.path, self.partial, self._writer = open_partial_writer(path)
         store = typestore()
         self._connections = {t.name: self._writer.add_connection(t.name, t.msgtype, typestore=store) for t in topics}
+        self._ids = {name: connection.id for name, connection in self._connections.items()}
         self.counts = dict.fromkeys(self._connections, 0)
         self._custom = dict(custom or {})
         self._closed = False
+        self._storage = self._writer.storage
+        self._storage.close_chunk = partial(_close_chunk, self._storage)  # also used by rosbags' own close()
+        if self._writer.compression_mode != CompressionMode.NONE:  # the fast path writes uncompressed records
+            raise BagError(f"{path}: BagRecorder writes uncompressed bags only")
 
     def write(self, topic: str, raw: bytes, timestamp_ns: int | None = None) -> None:
+        """One message; its log and publish time are ``timestamp_ns`` (default: its header stamp)."""
         if timestamp_ns is None:
             timestamp_ns = cdr_stamp_ns(raw)
-        self._writer.write(self._connections[topic], timestamp_ns, bytes(raw))
-        self.counts[topic] += 1
+        self._append(timestamp_ns, ((topic, raw),))
+
+    def write_step(self, timestamp_ns: int, messages: Iterable[tuple[str, bytes]]) -> None:
+        """Several messages of one stamp (topic, CDR bytes), in order: one call per control step."""
+        self._append(timestamp_ns, messages)
+
+    def _append(self, timestamp_ns: int, messages: Iterable[tuple[str, bytes]]) -> None:
+        storage = self._storage
+        ids = self._ids
+        counts = self.counts
+        channel_stats = storage.channel_stats
+        writer_counts = self._writer.counts
+        pack = _MESSAGE_RECORD.pack
+        chunk = None
+        written = False
+        for topic, raw in messages:
+            if chunk is None:  # the first message, or the first after a chunk was closed: as McapWriter.write
+                chunk = storage.chunk
+                bio = chunk.bio
+                index = chunk.msgs
+                offset = bio.tell()
+                if timestamp_ns < chunk.message_start_time:
+                    chunk.message_start_time = timestamp_ns
+                if timestamp_ns > chunk.message_end_time:
+                    chunk.message_end_time = timestamp_ns
+            cid = ids[topic]
+            index[cid].append((timestamp_ns, offset))
+            record = pack(5, _MESSAGE_RECORD_FIELDS + len(raw), cid, 0, timestamp_ns, timestamp_ns)
+            bio.write(record)
+            bio.write(raw)
+            offset += len(record) + len(raw)
+            counts[topic] += 1
+            channel_stats[cid] += 1
+            writer_counts[cid] += 1
+            written = True
+            if offset > _CHUNK_LIMIT:
+                storage.close_chunk()
+                chunk = None
+        if written:
+            if timestamp_ns < storage.message_start_time:
+                storage.message_start_time = timestamp_ns
+            if timestamp_ns > storage.message_end_time:
+                storage.message_end_time = timestamp_ns
+            writer = self._writer  # the bag's time range in metadata.yaml
+            if timestamp_ns < writer.min_timestamp:
+                writer.min_timestamp = timestamp_ns
+            if timestamp_ns > writer.max_timestamp:
+                writer.max_timestamp = timestamp_ns
 
     def missing(self, steps: int, topics: Iterable[Topic] = CONTRACT) -> dict[str, int]:
         """Per-step topics holding fewer than ``steps`` messages -> how many they hold."""

@@ -77,48 +77,53 @@ class FastSerializer:
         end = _layout(message_class(topic.msgtype), "", 0, frame_id, leaves)
         fmt = ["<"]
         position = 0
-        self._getters: list[Callable[[int, int, Any], Any]] = []
+        arguments: list[str] = []  # one Python expression per packed leaf, in layout order
+        constants: dict[str, Any] = {}
         signal = topic.signal
         paths = _IMU_PATHS if signal is signals.ImuReading else {}
         by_path = {paths.get(f.name, f.name): f.name for f in dataclasses.fields(signal)} if signal else {}
-        constants = _IMU_CONSTANTS if signal is signals.ImuReading else {}
+        fixed = _IMU_CONSTANTS if signal is signals.ImuReading else {}
         for path, char, offset, default in leaves:
             fmt.append("x" * (offset - position))
             if isinstance(char, bytes):
                 fmt.append(f"{len(char)}s")
-                self._getters.append(_constant(char))
                 position = offset + len(char)
-                continue
-            fmt.append(char)
-            position = offset + struct.calcsize("<" + char)
-            self._getters.append(self._getter(path, by_path, constants, default))
+            else:
+                fmt.append(char)
+                position = offset + struct.calcsize("<" + char)
+            arguments.append(self._argument(path, char, default, by_path, fixed, constants))
         fmt.append("x" * (end - position))
         self._struct = struct.Struct("".join(fmt))
+        # One generated function per (type, frame): a single struct.pack over attribute reads, no per-leaf
+        # Python call (the closure-per-leaf version cost 7 us a message, this one about 1.5 us)
+        source = ("def serialize(stamp_ns, value):\n"
+                  "    sec, nsec = divmod(stamp_ns, 1000000000)\n"
+                  f"    return ENCAPSULATION + pack({', '.join(arguments)})\n")
+        namespace = {"ENCAPSULATION": ENCAPSULATION, "pack": self._struct.pack, **constants}
+        exec(compile(source, f"<FastSerializer {topic.msgtype}>", "exec"), namespace)
+        self.serialize: Callable[[int, Any], bytes] = namespace["serialize"]
+        self.serialize.__doc__ = "(stamp [ns], signal value) -> CDR bytes of the message, encapsulation first"
 
     @staticmethod
-    def _getter(path: str, by_path: dict, constants: dict, default: Any) -> Callable[[int, int, Any], Any]:
+    def _argument(path: str, char: Any, default: Any, by_path: dict, fixed: dict, constants: dict) -> str:
+        """The expression that gives one leaf's value: the stamp, a dataclass field (or element), or a constant
+        (the frame_id bytes, an IMU covariance flag, the generated class's default of an unmapped leaf)."""
         if path == "header.stamp.sec":
-            return lambda sec, nsec, value: sec
+            return "sec"
         if path == "header.stamp.nanosec":
-            return lambda sec, nsec, value: nsec
-        if path in constants:
-            return _constant(constants[path])
+            return "nsec"
         base, _, index = path.partition("[")
-        if base in by_path:
-            name = by_path[base]
-            if index:
-                i = int(index[:-1])
-                return lambda sec, nsec, value: getattr(value, name)[i]
-            return lambda sec, nsec, value: getattr(value, name)
-        return _constant(default.item() if hasattr(default, "item") else default)
-
-    def serialize(self, stamp_ns: int, value: Any) -> bytes:
-        sec, nsec = divmod(stamp_ns, 1_000_000_000)
-        return ENCAPSULATION + self._struct.pack(*[get(sec, nsec, value) for get in self._getters])
-
-
-def _constant(item: Any) -> Callable[[int, int, Any], Any]:
-    return lambda sec, nsec, value: item
+        if not isinstance(char, bytes) and path not in fixed and base in by_path:
+            field = by_path[base]
+            return f"value.{field}[{int(index[:-1])}]" if index else f"value.{field}"
+        name = f"constant_{len(constants)}"
+        if isinstance(char, bytes):
+            constants[name] = char
+        elif path in fixed:
+            constants[name] = fixed[path]
+        else:
+            constants[name] = default.item() if hasattr(default, "item") else default
+        return name
 
 
 _STAMP_AND_FRAME_LENGTH = struct.Struct("<iII")  # header.stamp.sec, header.stamp.nanosec, len(header.frame_id)

@@ -10,22 +10,27 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+# Not frozen, on purpose: a frozen dataclass's __init__ sets every field through object.__setattr__, which made
+# construction 2.7x slower (1.27 vs 0.47 us for 8 fields, measured here), and a 5 ms step builds about twenty
+# of these (the GroundTruth alone has 26 fields). The cores treat every input as read-only (they build new
+# values, never assign to a received one); tests/bringup/test_cores.py checks that no core changes its inputs.
 
-@dataclass(frozen=True, slots=True)
+
+@dataclass(slots=True)
 class DriverInput:
     steering_angle: float  # [rad] front road-wheel angle, + = left
     throttle: float  # [-] 0..1
     voltage_demand: float  # [V] driver's V_cmd before the differential action
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(slots=True)
 class ImuReading:
     yaw_rate: float  # [rad/s] angular_velocity.z
     ax: float  # [m/s^2] linear_acceleration.x, body frame
     ay: float  # [m/s^2] linear_acceleration.y, body frame
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(slots=True)
 class WheelSpeeds:
     front_left: float  # [rad/s] + = rolling forward
     front_right: float
@@ -33,7 +38,7 @@ class WheelSpeeds:
     rear_right: float
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(slots=True)
 class MotorFeedback:
     current_left: float  # [A]
     current_right: float  # [A]
@@ -41,13 +46,13 @@ class MotorFeedback:
     speed_right: float  # [rad/s] motor shaft
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(slots=True)
 class MotorVoltage:
     left: float  # [V]
     right: float  # [V]
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(slots=True)
 class TractionEstimate:
     reaction_torque_left: float  # [N m] T_R at the motor shaft
     reaction_torque_right: float
@@ -59,7 +64,7 @@ class TractionEstimate:
     valid: bool = True
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(slots=True)
 class LateralEstimate:
     body_slip_angle: float  # [rad]
     yaw_rate: float  # [rad/s]
@@ -71,21 +76,21 @@ class LateralEstimate:
     valid: bool = True
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(slots=True)
 class YawControl:
     yaw_rate_reference: float  # [rad/s]
     yaw_rate_error: float  # [rad/s] gamma - gamma_des (eq. 45)
     yaw_moment: float  # [N m] N_z
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(slots=True)
 class SlipControl:
     slip_ratio_reference: float  # [-]
     voltage_correction_left: float  # [V]
     voltage_correction_right: float  # [V]
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(slots=True)
 class FisOutput:
     correction_left: float  # [-] normalised V_corr,l
     correction_right: float
@@ -94,7 +99,7 @@ class FisOutput:
     input_slip_ratio_right: float
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(slots=True)
 class GroundTruth:
     """The plant's true state (topic /sim/ground_truth, message VehicleState)."""
 
@@ -126,7 +131,7 @@ class GroundTruth:
     yaw_rate_reference: float
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(slots=True)
 class StepTiming:
     """Plant-side timing of one control step (topic /sim/step_timing)."""
 

@@ -34,10 +34,13 @@ def run_inprocess(config: Config, *, out: Path, progress: Callable[[float, float
             for t in topics.CONTRACT if t.signal is not None}
     clock = CLOCK_STRUCT.pack
     bag = BagRecorder(out, custom=run_custom_data(config, "inprocess"))
-    write = bag.write
-    names = (topics.WHEELS.name, topics.MOTOR_FEEDBACK.name, topics.DRIVER.name, topics.GROUND_TRUTH.name,
-             topics.TRACTION.name, topics.LATERAL.name, topics.YAW.name, topics.SLIP.name, topics.VOLTAGE.name,
-             topics.FIS.name)
+    write_step = bag.write_step
+    clock_name, timing_name = topics.CLOCK.name, topics.STEP_TIMING.name
+    packers = tuple((name, pack[name]) for name in (
+        topics.IMU.name, topics.WHEELS.name, topics.MOTOR_FEEDBACK.name, topics.DRIVER.name, topics.GROUND_TRUTH.name,
+        topics.TRACTION.name, topics.LATERAL.name, topics.YAW.name, topics.SLIP.name, topics.VOLTAGE.name,
+        topics.FIS.name))
+    pack_timing = pack[timing_name]
     started = time.perf_counter()
     try:
         while not plant.finished and (max_steps is None or plant.step_index < max_steps):
@@ -52,18 +55,18 @@ def run_inprocess(config: Config, *, out: Path, progress: Callable[[float, float
             slip = loop.slip_controller.step(traction, driver)
             command, fis = loop.integrator.step(driver, yaw, slip, traction)
             sec, nsec = divmod(stamp, 1_000_000_000)
-            write(topics.CLOCK.name, ENCAPSULATION + clock(sec, nsec), stamp)
-            write(topics.IMU.name, pack[topics.IMU.name](stamp, imu), stamp)
-            for name, value in zip(names, (wheels, feedback, driver, truth, traction, lateral, yaw, slip, command,
-                                           fis), strict=True):
-                write(name, pack[name](stamp, value), stamp)
             timing = StepTiming(step=k, command_age=0.0, deadline_missed=False, command_step=k)
-            write(topics.STEP_TIMING.name, pack[topics.STEP_TIMING.name](stamp, timing), stamp)
+            values = (imu, wheels, feedback, driver, truth, traction, lateral, yaw, slip, command, fis)
+            write_step(stamp, (
+                (clock_name, ENCAPSULATION + clock(sec, nsec)),
+                *[(name, serialize(stamp, value)) for (name, serialize), value in zip(packers, values, strict=True)],
+                (timing_name, pack_timing(stamp, timing)),
+            ))
             plant.step(command)
             if progress is not None and k % 200 == 0:
                 progress(plant.time, time.perf_counter() - started)
         steps = plant.step_index
-        write(topics.DIAGNOSTICS.name, _final_diagnostics(loop, steps), step_stamp_ns(steps))
+        bag.write(topics.DIAGNOSTICS.name, _final_diagnostics(loop, steps), step_stamp_ns(steps))
     except BaseException:
         bag.close(steps=None, extra={"edtsc.aborted": "true"})
         raise

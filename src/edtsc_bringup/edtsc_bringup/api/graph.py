@@ -9,13 +9,14 @@ step, then the other nodes get SIGINT. Ctrl-C stops every process; the recorder 
 from __future__ import annotations
 
 import contextlib
+import fcntl
 import os
 import signal
 import subprocess
 import sys
 import tempfile
 import time
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -110,9 +111,30 @@ def isolated_environment(domain_id: int) -> dict[str, str]:
     return env
 
 
-def pick_domain_id() -> int:
-    # 1..100 stays inside the port range every RMW accepts; the pid spreads parallel runs apart
-    return 1 + os.getpid() % 100
+@contextlib.contextmanager
+def reserved_domain_id() -> Iterator[int]:
+    """A ROS_DOMAIN_ID that no other EDTSC-SIL run on this machine holds, for as long as the context lasts.
+
+    Two runs on one domain would exchange messages and both record the other's steps. Each id 1..100 (inside the
+    port range every RMW accepts) has a lock file in the temp directory; a run holds an exclusive flock on its
+    id's file, which the kernel releases however the run ends (even kill -9). The search starts at an id spread
+    by the pid, so parallel runs rarely even meet.
+    """
+    first = os.getpid() % 100
+    for i in range(100):
+        domain_id = 1 + (first + i) % 100
+        fd = os.open(Path(tempfile.gettempdir()) / f"edtsc-ros-domain-{domain_id}.lock", os.O_CREAT | os.O_RDWR, 0o666)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            os.close(fd)
+            continue
+        try:
+            yield domain_id
+        finally:
+            os.close(fd)
+        return
+    raise GraphError("no free ROS_DOMAIN_ID: 100 EDTSC-SIL runs hold one each on this machine")
 
 
 def run_graph(
@@ -123,7 +145,13 @@ def run_graph(
     match_timeout: float = 60.0,
     end_timeout: float = 30.0,
 ) -> RunResult:
-    domain_id = pick_domain_id()
+    with reserved_domain_id() as domain_id:
+        return _run_graph(config, domain_id=domain_id, out=out, progress=progress, match_timeout=match_timeout,
+                          end_timeout=end_timeout)
+
+
+def _run_graph(config: Config, *, domain_id: int, out: Path, progress: Callable[[float, float], None] | None,
+               match_timeout: float, end_timeout: float) -> RunResult:
     env = isolated_environment(domain_id)
     out = Path(out)
     if out.exists():

@@ -1,0 +1,96 @@
+"""BagRecorder's fast Message-record path writes exactly the file rosbags' own Writer.write would.
+
+The reference bag goes through rosbags' public ``Writer.write`` and its own chunk writer; the other through
+``BagRecorder.write`` and ``write_step`` and BagRecorder's chunk writer. Both see the same messages (varied
+lengths, several per stamp, enough to fill four 1 MiB chunks); the .mcap files must be equal byte for byte and
+the metadata equal, and an independent reader (the ``mcap`` package) must return every message.
+"""
+
+from __future__ import annotations
+
+import random
+import struct
+
+import pytest
+from mcap.reader import make_reader
+from rosbags.rosbag2.storage_mcap import McapWriter
+
+from edtsc_bringup.bagio import BagRecorder, read_messages
+from edtsc_common import topics
+
+PER_STEP = [t.name for t in topics.CONTRACT if t.per_step]
+
+
+def _messages(steps: int, seed: int = 7) -> list[tuple[int, list[tuple[str, bytes]]]]:
+    rng = random.Random(seed)
+    out = []
+    for k in range(steps):
+        stamp = 1_000_000_000 + k * 5_000_000
+        sec, nsec = divmod(stamp, 1_000_000_000)
+        step = [(name, b"\x00\x01\x00\x00" + struct.pack("<iI", sec, nsec) + rng.randbytes(rng.randrange(8, 400)))
+                for name in PER_STEP]
+        out.append((stamp, step))
+    return out
+
+
+def _write_reference(path, messages) -> BagRecorder:
+    bag = BagRecorder(path)
+    del bag._storage.close_chunk  # back to rosbags' own McapWriter.close_chunk (BagRecorder installs a faster one)
+    assert bag._storage.close_chunk.__func__ is McapWriter.close_chunk
+    for stamp, step in messages:
+        for name, raw in step:
+            bag._writer.write(bag._connections[name], stamp, raw)  # rosbags' own record writer
+            bag.counts[name] += 1
+    return bag
+
+
+@pytest.fixture(scope="module")
+def bags(tmp_path_factory):
+    messages = _messages(1600)  # 1600 x 13 messages of ~200 B: about 4.3 MB, so the chunk limit is crossed
+    root = tmp_path_factory.mktemp("bags")
+    reference = _write_reference(root / "reference" / "run", messages)
+    reference.close(steps=len(messages))
+    fast = BagRecorder(root / "fast" / "run")
+    for stamp, step in messages[:800]:
+        fast.write_step(stamp, step)
+    for _stamp, step in messages[800:]:
+        for name, raw in step:
+            fast.write(name, raw)  # the recorder node's path: the stamp read from the header
+    fast.close(steps=len(messages))
+    return root / "reference" / "run", root / "fast" / "run", messages
+
+
+def test_fast_path_writes_the_bytes_rosbags_writes(bags):
+    reference, fast, _ = bags
+    mcap_reference = (reference / "run.partial.mcap").read_bytes()
+    mcap_fast = (fast / "run.partial.mcap").read_bytes()
+    assert len(mcap_fast) > 4 * 2**20
+    assert mcap_fast == mcap_reference
+    assert (fast / "metadata.yaml").read_text() == (reference / "metadata.yaml").read_text()
+
+
+def test_an_independent_reader_sees_every_message_in_order(bags):
+    _, fast, messages = bags
+    expected = [(name, stamp, raw) for stamp, step in messages for name, raw in step]
+    with open(fast / "run.partial.mcap", "rb") as stream:
+        reader = make_reader(stream)
+        assert reader.get_summary().statistics.message_count == len(expected)
+        assert len(reader.get_summary().chunk_indexes) >= 4
+        seen = [(channel.topic, message.log_time, message.data)
+                for _schema, channel, message in reader.iter_messages(log_time_order=False)]
+    assert seen == expected
+
+
+def test_rosbags_reads_back_the_counts(bags):
+    _, fast, messages = bags
+    read = read_messages(fast, raw=True)
+    for name in PER_STEP:
+        assert [stamp for stamp, _ in read[name]] == [stamp for stamp, _ in messages]
+
+
+def test_an_empty_step_changes_nothing(tmp_path):
+    bag = BagRecorder(tmp_path / "empty")
+    bag.write_step(5_000_000, ())
+    assert bag._storage.message_start_time == 2**63 - 1
+    assert sum(bag.counts.values()) == 0
+    bag.close(steps=0)
