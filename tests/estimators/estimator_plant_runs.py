@@ -33,6 +33,7 @@ class Run:
     stiffness_true: np.ndarray
     ay_true: np.ndarray  # [m/s^2]
     valid: np.ndarray  # both estimates valid
+    mu_true: np.ndarray  # [-] (n, 4) road friction under FL, FR, RL, RR
 
 
 def run_open_loop(scenario: str, overrides: dict[str, Any] | None = None, *, seed: int = 1) -> Run:
@@ -52,12 +53,13 @@ def run_open_loop(scenario: str, overrides: dict[str, Any] | None = None, *, see
             tr.slip_ratio_left, tr.slip_ratio_right, *truth.slip_ratio[2:], tr.vehicle_speed, truth.vx,
             la.body_slip_angle, truth.body_slip_angle, la.cornering_stiffness_front, la.cornering_stiffness_rear,
             truth.cornering_stiffness_front, truth.cornering_stiffness_rear, truth.ay, float(tr.valid and la.valid),
+            *truth.mu,
         ))
         plant.step(MotorVoltage(driver.voltage_demand, driver.voltage_demand))
     a = np.array(rows)
     return Run(t=a[:, 0], drive_force=a[:, 1:3], drive_force_true=a[:, 3:5], slip=a[:, 5:7], slip_true=a[:, 7:9],
                speed=a[:, 9], speed_true=a[:, 10], beta=a[:, 11], beta_true=a[:, 12], stiffness=a[:, 13:15],
-               stiffness_true=a[:, 15:17], ay_true=a[:, 17], valid=a[:, 18] > 0.5)
+               stiffness_true=a[:, 15:17], ay_true=a[:, 17], valid=a[:, 18] > 0.5, mu_true=a[:, 19:23])
 
 
 def pearson(x: np.ndarray, y: np.ndarray) -> float:

@@ -307,15 +307,17 @@ def test_no_update_on_a_straight(lateral_params):
 
 def test_load_factors_follow_downforce_and_load_transfer(lateral_params):
     """At 27.78 m/s, 1/2 1.2 2.0 v^2 = 926 N of downforce, 45 % front: the front axle (static 260 g 0.70 / 1.53
-    = 1166.6 N) gains 416.7 N, the rear (1383.1 N) 509.3 N; braking at 5 m/s^2 moves M h a_x / L = 254.9 N forward
-    (after F(s) has settled)."""
+    = 1166.6 N) gains 416.7 N, the rear (1383.1 N) 509.3 N; braking at 5 m/s^2 the tyres carry M a_x + F_drag =
+    -1300 + 1/2 1.2 1.0 v^2 = -836.9 N, which moves h 836.9 / L = 164.1 N forward (after F(s) has settled; the drag
+    acts at CG height and moves no load)."""
     est = LateralEstimator(lateral_params, dt=DT)
     g = lateral_params.gravity
     static_f, static_r = 260.0 * g * 0.70 / 1.53, 260.0 * g * 0.83 / 1.53
     for _ in range(200):
         front, rear = est._load_factors(27.78, -5.0)
     downforce = 0.5 * 1.2 * 2.0 * 27.78**2
-    transfer = 260.0 * 0.30 * 5.0 / 1.53
+    transfer = 0.30 * (260.0 * 5.0 - 0.5 * 1.2 * 1.0 * 27.78**2) / 1.53
+    assert transfer == pytest.approx(164.1, abs=0.05)
     assert front == pytest.approx((static_f + 0.45 * downforce + transfer) / static_f, rel=1e-9)
     assert rear == pytest.approx((static_r + 0.55 * downforce - transfer) / static_r, rel=1e-9)
 

@@ -55,8 +55,9 @@ two scalar recursions, computed as such (the tests compare them with the matrix 
 
 Beyond the paper (each tuned on the plant's scenarios; the figures are in config/estimators.yaml):
 - Load: a tyre's cornering stiffness is proportional to its load (B C mu Fz), and the axle loads change with speed
-  (downforce, +37 % at 100 km/h) and with braking/traction (M h a_x / L). theta is therefore the stiffness at
-  *static* load, C = theta n(t) with the load factor n = Fz(t)/Fz_static of each axle (:meth:`_load_factors`),
+  (downforce, +37 % at 100 km/h) and with braking/traction (h (M a_x + F_drag) / L: the tyres' force moves the
+  load). theta is therefore the stiffness at *static* load, C = theta n(t) with the load factor
+  n = Fz(t)/Fz_static of each axle (:meth:`_load_factors`),
   i.e. eq. 30's regressor times n; the observer and the output use theta n, the stiffness at the current load.
   With downforce_area = cg_height = 0, n = 1 and this is the paper's RLS.
 - Relaxation: the measured forces lag the slip angle by the tyre's relaxation length, sigma / v; the regressor gets
@@ -71,6 +72,13 @@ Beyond the paper (each tuned on the plant's scenarios; the figures are in config
   [excitation_slip_angle, linear_slip_angle], the slip angle the force needs at the current stiffness,
   |Y|/(2 C), at most linear_slip_angle (the linear tyre region, where the secant stiffness is still C), and for the
   driven rear axle a slip ratio of at most linear_slip_ratio (combined slip lowers the lateral stiffness).
+- Road friction beyond the linear region (friction.py): an EKF over [beta_m, mu] fits the two axle forces with the
+  estimator's nominal magic-formula shape scaled by a common road friction mu, F_axle = mu Fz f(alpha, kappa), which is
+  identifiable in steady cornering too. When its mu is certain (sqrt(P_mu) <= friction_authority_std) and an axle is
+  beyond the RLS's linear region (|F[Y]| > 2 C linear_slip_angle), it has authority: theta is set to the linearised
+  mu B C Fz_static / 2 per tyre (so the output is mu B C Fz / 2 and the RLS resumes from it in the linear region), and
+  the observer's next step uses the secant stiffnesses mu Phi / (2 tan alpha) of the operating point, the stiffness
+  that reproduces the saturating axle force in its linear model. Elsewhere the paper's RLS and observer run unchanged.
 - Sensor offsets: the gyro and lateral accelerometer offsets are learnt while driving straight (the observer's
   kinematic path integrates a_y/v - gamma); the steering command is delayed by the control step it waits for.
 """
@@ -82,6 +90,7 @@ from collections import deque
 
 from edtsc_common.signals import DriverInput, ImuReading, LateralEstimate, MotorFeedback, WheelSpeeds
 from edtsc_estimators.filters import FirstOrderLowPass
+from edtsc_estimators.friction import FrictionEKF, NominalTyre
 from edtsc_estimators.params import LateralEstimatorParams
 from edtsc_estimators.slip_estimator import slip_ratio
 from edtsc_estimators.speed import vehicle_speed_from_wheels
@@ -356,8 +365,39 @@ class LateralEstimator:
         self._static_load_rear = gravity_load * p.cg_to_front_axle / self.wheelbase
         self._downforce_per_speed2 = 0.5 * p.air_density * p.downforce_area  # [kg/m]
         self._transfer_per_accel = p.vehicle_mass * p.cg_height / self.wheelbase  # [kg]: load moved per m/s^2
+        self._drag_transfer_per_speed2 = 0.5 * p.air_density * p.drag_area * p.cg_height / self.wheelbase  # [kg/m]
         self.load_factor_front = self.load_factor_rear = 1.0
         self._xi_front_relaxed = self._xi_rear_relaxed = 0.0
+        # friction EKF (friction.py, beyond the paper): the axle slip angles at beta = 0 and the rear slip ratios
+        # through the same F(s) as the forces: delta - l_f gamma / v, l_r gamma / v, kappa_RL, kappa_RR
+        self._friction_filters = tuple(FirstOrderLowPass(cutoff=cutoff, dt=dt) for _ in range(4))
+        self.tyre_front = NominalTyre(
+            peak_slip_angle=p.tyre_front_lateral_peak_slip_angle, shape=p.tyre_front_lateral_shape,
+            curvature=p.tyre_front_lateral_curvature, longitudinal_peak_slip=p.tyre_longitudinal_peak_slip,
+        )
+        self.tyre_rear = NominalTyre(
+            peak_slip_angle=p.tyre_rear_lateral_peak_slip_angle, shape=p.tyre_rear_lateral_shape,
+            curvature=p.tyre_rear_lateral_curvature, longitudinal_peak_slip=p.tyre_longitudinal_peak_slip,
+        )
+        self.friction = FrictionEKF(
+            front=self.tyre_front, rear=self.tyre_rear, initial_friction=p.initial_friction,
+            initial_variance=p.friction_initial_variance, friction_min=p.friction_min, friction_max=p.friction_max,
+            body_slip_random_walk=p.body_slip_random_walk, friction_random_walk=p.friction_random_walk,
+            measurement_variance_front=p.measurement_variance_front,
+            measurement_variance_rear=p.measurement_variance_rear, slip_angle_uncertainty=p.slip_angle_uncertainty,
+            dt=dt,
+        )
+        # lateral load transfer onto one rear wheel per m/s^2: M h / t times the rear share l_f / L (the loads
+        # shared in proportion to the static loads, a neutral roll-stiffness distribution)
+        self._rear_lateral_transfer_per_accel = p.vehicle_mass * p.cg_height / p.track_width * p.cg_to_front_axle / (
+            p.cg_to_front_axle + p.cg_to_rear_axle)
+        self._slip_front_relaxed = self._slip_rear_relaxed = 0.0
+        self.friction_authority = False
+        self._secant_front = self._secant_rear = 0.0
+        self._authority_variance = p.friction_authority_std * p.friction_authority_std
+        # linearised per-tyre stiffness at static load per unit of mu: B C Fz_static / 2 (the RLS's theta)
+        self._linear_front_per_mu = 0.5 * self.tyre_front.cornering_coefficient * self._static_load_front
+        self._linear_rear_per_mu = 0.5 * self.tyre_rear.cornering_coefficient * self._static_load_rear
         # Settling gate: after a (re)start of the filters and the observer (first step, after v < min_speed) the RLS
         # waits 3 time constants of the slower of F(s) and the observer's body-slip pole, until their start-up
         # transients (which do not satisfy the regression) have decayed to 5 %.
@@ -379,6 +419,12 @@ class LateralEstimator:
         self.observer.reset()
         for f in self._filters:
             f.reset()
+        for f in self._friction_filters:
+            f.reset()
+        self.friction.reset()
+        self._slip_front_relaxed = self._slip_rear_relaxed = 0.0
+        self.friction_authority = False
+        self._secant_front = self._secant_rear = 0.0
         self._steps_since_start = 0
         self._xi_front_relaxed = self._xi_rear_relaxed = 0.0
         self._steering_history.clear()
@@ -401,14 +447,19 @@ class LateralEstimator:
         """Axle load over its static value, front and rear [-]: the tyre's cornering stiffness is proportional
         to its load (B C mu Fz), and the load changes with speed (downforce) and braking/accelerating.
 
-        Fz_f = M g l_r / L + s_f F_down - M h F[a_x] / L,  Fz_r = M g l_f / L + (1 - s_f) F_down + M h F[a_x] / L,
-        F_down = 1/2 rho C_l A v^2; a_x is low-passed by F(s), whose 50 ms stand in for the pitch response.
+        Fz_f = M g l_r / L + s_f F_down - h X / L,  Fz_r = M g l_f / L + (1 - s_f) F_down + h X / L,
+        F_down = 1/2 rho C_l A v^2; X = M F[a_x] + F_drag, F_drag = 1/2 rho C_d A v^2, is the tyres' longitudinal
+        force: the load moves with the force at the ground, and the drag, acting at the CG height (the plant's
+        assumption, config/aero.yaml), pitches the body no more than the inertia does (at 100 km/h coasting, M a_x
+        = -F_drag, 473 N, and no load moves; M h a_x / L alone would put 93 N, 6 %, too much on the front).
+        a_x is low-passed by F(s), whose 50 ms stand in for the pitch response.
         Floored at 5 % of static so that a lifted axle never gives a zero or negative stiffness.
         """
         p = self.params
         ax_f = self._filters[5].update(ax)
-        downforce = self._downforce_per_speed2 * speed * speed
-        transfer = self._transfer_per_accel * ax_f
+        speed2 = speed * speed
+        downforce = self._downforce_per_speed2 * speed2
+        transfer = self._transfer_per_accel * ax_f + self._drag_transfer_per_speed2 * speed2
         front_share = p.front_downforce_share * downforce
         front = (self._static_load_front + front_share - transfer) / self._static_load_front
         rear = (self._static_load_rear + downforce - front_share + transfer) / self._static_load_rear
@@ -471,6 +522,62 @@ class LateralEstimator:
             last.cornering_stiffness_front_variance, last.cornering_stiffness_rear_variance, False, False,
         )
 
+    def _friction_step(
+        self, excited: bool, beta: float, delta: float, yaw_rate: float, v: float, speed: float, ay_f: float,
+        force_f: float, force_r: float, load_f: float, load_r: float, wheels: WheelSpeeds, half_track_yaw: float,
+        relax: float, beyond_linear: bool,
+    ) -> None:
+        """The road-friction EKF (friction.py) and its hand-over with the RLS (beyond the paper).
+
+        Inputs: the filtered axle forces [N] (front in the wheel frame), the observer's beta [rad], the load
+        factors. The axle slip angles at beta = 0 and the rear slip ratios go through the tyres' relaxation lag
+        and F(s), as the forces do. Updated when excited (settled, |F[a_y]| >= excitation_lateral_acceleration);
+        otherwise it only predicts and its beta_m follows the observer.
+
+        Hand-over: the friction path has authority when its mu is certain (sqrt(P_mu) <= friction_authority_std)
+        and an axle is beyond the RLS's linear region (|F[Y_axle]| > 2 C linear_slip_angle, the RLS gate's own
+        criterion). Then the RLS states are set to the linearised stiffness mu B C Fz / 2 at static load (the
+        output, theta times the load factor, is then the friction path's figure, and the RLS resumes from it when
+        the car is back in the linear region), and the observer's next step uses the secant stiffnesses.
+        """
+        p = self.params
+        filters = self._friction_filters
+        # the slip angles at beta = 0 through the relaxation lag sigma / v, then F(s)
+        self._slip_front_relaxed += relax * (delta - p.cg_to_front_axle * yaw_rate / v - self._slip_front_relaxed)
+        self._slip_rear_relaxed += relax * (p.cg_to_rear_axle * yaw_rate / v - self._slip_rear_relaxed)
+        slip_front = filters[0].update(self._slip_front_relaxed)
+        slip_rear = filters[1].update(self._slip_rear_relaxed)
+        # rear ISO slip ratios (omega r - V_x) / |V_x| of the two rear wheels, V_x = v -/+ gamma t / 2
+        ground_left = speed - half_track_yaw
+        ground_right = speed + half_track_yaw
+        r = p.wheel_radius
+        kappa_left = filters[2].update((r * wheels.rear_left - ground_left) / max(abs(ground_left), p.min_speed))
+        kappa_right = filters[3].update((r * wheels.rear_right - ground_right) / max(abs(ground_right), p.min_speed))
+        ekf = self.friction
+        ekf.predict(ay_f / v - self._filters[1].output)  # dbeta/dt = a_y / v - gamma, through F(s)
+        if not excited:
+            ekf.hold_body_slip(beta)
+            self.friction_authority = False
+            return
+        load_front = load_f * self._static_load_front
+        half_rear = 0.5 * load_r * self._static_load_rear
+        transfer = self._rear_lateral_transfer_per_accel * ay_f  # a_y > 0 (left turn) loads the right wheels
+        load_rl = half_rear - transfer
+        load_rr = half_rear + transfer
+        ekf.update(force_f, force_r, slip_front, slip_rear, load_front, load_rl if load_rl > 0.0 else 0.0,
+                   load_rr if load_rr > 0.0 else 0.0, kappa_left, kappa_right)
+        self.friction_authority = authority = beyond_linear and ekf.p_mm <= self._authority_variance
+        if authority:
+            rls = self.rls
+            mu = ekf.mu
+            c_min, c_max = p.stiffness_min, p.stiffness_max
+            front = mu * self._linear_front_per_mu
+            rear = mu * self._linear_rear_per_mu
+            rls.front = c_min if front < c_min else (c_max if front > c_max else front)
+            rls.rear = c_min if rear < c_min else (c_max if rear > c_max else rear)
+            self._secant_front = ekf.secant_front
+            self._secant_rear = ekf.secant_rear
+
     def step(
         self, imu: ImuReading, driver: DriverInput, wheels: WheelSpeeds, feedback: MotorFeedback
     ) -> LateralEstimate:
@@ -508,7 +615,10 @@ class LateralEstimator:
         stiffness_r = rls.rear * load_r
         moving = speed >= p.min_speed
         if moving:
-            observer.set_model(front=stiffness_f, rear=stiffness_r, speed=speed)
+            if self.friction_authority:  # beyond the linear region: the secant stiffnesses of the operating point
+                observer.set_model(front=self._secant_front, rear=self._secant_rear, speed=speed)
+            else:
+                observer.set_model(front=stiffness_f, rear=stiffness_r, speed=speed)
             observer.predict(steering_angle=delta, yaw_moment=yaw_moment)
             beta, _ = observer.update(yaw_rate=yaw_rate, lateral_acceleration=ay)
             v = speed
@@ -534,22 +644,19 @@ class LateralEstimator:
         xi_f = f_xi_f.update(self._xi_front_relaxed * load_f)
         xi_r = f_xi_r.update(self._xi_rear_relaxed * load_r)
 
+        inertia_term = p.yaw_inertia * gamma_dot_f - nz_f  # I dgamma/dt - N_z [N m], filtered
+        force_f = (lr * p.vehicle_mass * ay_f + inertia_term) / wheelbase  # 2 Y_f cos(delta) [N]
+        force_r = (lf * p.vehicle_mass * ay_f - inertia_term) / wheelbase  # 2 Y_r [N]
+        high = 2.0 * p.linear_slip_angle
+        half_track_yaw = 0.5 * p.track_width * yaw_rate
+        excited = self._steps_since_start > self._settle_steps and abs(ay_f) >= p.excitation_lateral_acceleration
         updated = False
-        if (
-            self._steps_since_start > self._settle_steps
-            and abs(ay_f) >= p.excitation_lateral_acceleration
-            and abs(gamma_dot_f) >= p.excitation_yaw_acceleration
-        ):
-            inertia_term = p.yaw_inertia * gamma_dot_f - nz_f  # I dgamma/dt - N_z [N m], filtered
-            force_f = (lr * p.vehicle_mass * ay_f + inertia_term) / wheelbase  # 2 Y_f cos(delta) [N]
-            force_r = (lf * p.vehicle_mass * ay_f - inertia_term) / wheelbase  # 2 Y_r [N]
+        if excited and abs(gamma_dot_f) >= p.excitation_yaw_acceleration:
             low = 2.0 * p.excitation_slip_angle
-            high = 2.0 * p.linear_slip_angle
             # information: the regressor is large enough; linear region: the slip angle the force needs at the
             # current stiffness, |Y|/(2 C), is small (self-correcting: an underestimated C narrows the gate to the
             # smallest, most linear samples, which raise C; an overestimated one widens it), and for the driven
             # rear axle the longitudinal slip is small too (combined slip lowers the lateral stiffness)
-            half_track_yaw = 0.5 * p.track_width * yaw_rate
             r = p.wheel_radius
             kappa_limit = p.linear_slip_ratio
             rear_free = (
@@ -568,13 +675,19 @@ class LateralEstimator:
                 )
                 updated = True
 
+        self._friction_step(  # beyond the paper (friction.py); the front force in the wheel frame
+            excited, beta, delta, yaw_rate, v, speed, ay_f, force_f / cos_delta, force_r, load_f, load_r, wheels,
+            half_track_yaw, relax, abs(force_f) > high * stiffness_f or abs(force_r) > high * stiffness_r,
+        )
+
         estimate = LateralEstimate(
             observer.slip, observer.yaw_rate, rls.front * load_f, rls.rear * load_r,
             rls.variance_front * load_f * load_f, rls.variance_rear * load_r * load_r, updated, True,
         )
         if not math.isfinite(estimate.body_slip_angle + estimate.yaw_rate + estimate.cornering_stiffness_front
                              + estimate.cornering_stiffness_rear + estimate.cornering_stiffness_front_variance
-                             + estimate.cornering_stiffness_rear_variance):
+                             + estimate.cornering_stiffness_rear_variance + self.friction.mu + self.friction.beta
+                             + self.friction.p_mm + self._secant_front + self._secant_rear):
             # finite inputs so large that the arithmetic overflowed: restart, report the last good estimate
             last = self._last
             self.reset()

@@ -62,6 +62,7 @@ class LateralEstimatorParams(ParamGroup):
     cg_height: float = spec("m", ge=0.0)  # h, longitudinal load transfer M h a_x / L
     air_density: float = spec("kg/m^3", ge=0.0)  # rho
     downforce_area: float = spec("m^2", ge=0.0)  # C_l A, downforce 1/2 rho C_l A v^2
+    drag_area: float = spec("m^2", ge=0.0)  # C_d A: the tyres carry M a_x + drag, which moves the load
     front_downforce_share: float = spec("-", ge=0.0, le=1.0)  # s_f, aero balance
     gravity: float = spec("m/s^2", gt=0.0)  # g
     relaxation_length: float = spec("m", ge=0.0)  # sigma_y: the tyre force lags the slip angle by sigma / v
@@ -91,6 +92,22 @@ class LateralEstimatorParams(ParamGroup):
     # Observer (eqs 34-41): assigned poles of A - K C
     observer_pole_slip: float = spec("1/s", lt=0.0)  # lambda_1 (body slip error)
     observer_pole_yaw_rate: float = spec("1/s", lt=0.0)  # lambda_2 (yaw-rate error)
+    # Road-friction EKF with the nominal tyre shape (friction.py; beyond the paper)
+    tyre_front_lateral_peak_slip_angle: float = spec("rad", gt=0.0, lt=0.5)  # alpha* of the front MF
+    tyre_front_lateral_shape: float = spec("-", gt=1.0, lt=2.0)  # C_y front (one interior peak: 1 < C < 2)
+    tyre_front_lateral_curvature: float = spec("-", lt=1.0)  # E_y front (E < 1)
+    tyre_rear_lateral_peak_slip_angle: float = spec("rad", gt=0.0, lt=0.5)  # alpha* of the rear MF
+    tyre_rear_lateral_shape: float = spec("-", gt=1.0, lt=2.0)  # C_y rear
+    tyre_rear_lateral_curvature: float = spec("-", lt=1.0)  # E_y rear
+    tyre_longitudinal_peak_slip: float = spec("-", gt=0.0)  # kappa*, normalised combined slip of the rear
+    initial_friction: float = spec("-", gt=0.0)  # mu(0)
+    friction_initial_variance: float = spec("-", gt=0.0)  # P_mu(0), also the cap of P_mu
+    friction_min: float = spec("-", gt=0.0)  # projection bounds of mu
+    friction_max: float = spec("-", gt=0.0)
+    friction_random_walk: float = spec("1/s^0.5", gt=0.0)  # sqrt(q_mu): how fast mu may change
+    body_slip_random_walk: float = spec("rad/s^0.5", gt=0.0)  # sqrt(q_beta) of the model body slip
+    slip_angle_uncertainty: float = spec("rad", ge=0.0)  # per-axle slip-angle error beyond beta (in R)
+    friction_authority_std: float = spec("-", gt=0.0)  # sqrt(P_mu) at most this: the friction path is trusted
 
     def __post_init__(self) -> None:
         if not self.variance_min < self.variance_max:
@@ -102,3 +119,7 @@ class LateralEstimatorParams(ParamGroup):
                 raise ParameterError(f"lateral_estimator.{name}: must lie in [stiffness_min, stiffness_max]")
         if not self.excitation_slip_angle < self.linear_slip_angle:
             raise ParameterError("lateral_estimator.excitation_slip_angle: must be < linear_slip_angle")
+        if not self.friction_min < self.friction_max:
+            raise ParameterError("lateral_estimator.friction_min: must be < friction_max")
+        if not self.friction_min <= self.initial_friction <= self.friction_max:
+            raise ParameterError("lateral_estimator.initial_friction: must lie in [friction_min, friction_max]")
