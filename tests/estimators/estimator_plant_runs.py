@@ -87,6 +87,22 @@ def stiffness_errors_while_cornering(run: Run, *, settle: float = 2.0, lateral_a
     return run.stiffness[mask] / run.stiffness_true[mask] - 1.0
 
 
+def friction_step_time(run: Run) -> float:
+    """When the first wheel meets a change of the road friction [s] (mu_jump: the front wheels, l_f + l_r before
+    the rear ones)."""
+    changed = np.any(run.mu_true != run.mu_true[0], axis=1)
+    if not changed.any():
+        raise ValueError("the road friction never changes in this run")
+    return float(run.t[np.argmax(changed)])
+
+
+def stiffness_errors_between(run: Run, start: float, end: float = np.inf, *, lateral_acceleration: float = 1.0):
+    """Relative errors (n, 2) of the stiffness estimates on the cornering samples (|a_y| >= 1 m/s^2) with
+    start <= t < end."""
+    mask = (np.abs(run.ay_true) >= lateral_acceleration) & (run.t >= start) & (run.t < end)
+    return run.stiffness[mask] / run.stiffness_true[mask] - 1.0
+
+
 def summary(run: Run) -> dict[str, float]:
     errors = stiffness_errors_while_cornering(run)
     return {

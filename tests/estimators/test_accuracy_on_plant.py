@@ -3,8 +3,9 @@ voltage demand, the estimators see only the noisy sensors (seed 1).
 
 Targets: drive force during traction Pearson r > 0.85 (the paper's figure; aim 0.95), slip ratio r > 0.99 and
 RMS error < 0.01, stiffnesses within 10 % of the plant's true linearised values from 2 s after the cornering
-starts (|a_y| >= 1 m/s^2), body slip RMS error < 0.5 deg on dlc100. The fast test runs dlc100 (7 s of driving);
-the others are @pytest.mark.long.
+starts (|a_y| >= 1 m/s^2), body slip RMS error < 0.5 deg on dlc100; after a mu jump the stiffnesses re-converge
+within 2 s. The fast tests run dlc100 (7 s of driving) and mu_jump (12 s, under a second); the others are
+@pytest.mark.long.
 """
 
 from __future__ import annotations
@@ -12,9 +13,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from estimator_plant_runs import (
+    friction_step_time,
     pearson,
     rms,
     run_open_loop,
+    stiffness_errors_between,
     stiffness_errors_while_cornering,
     traction_force_correlation,
 )
@@ -46,6 +49,25 @@ def test_dlc100_stiffnesses_within_ten_percent_two_seconds_into_the_manoeuvre(dl
     errors = stiffness_errors_while_cornering(dlc100)
     assert len(errors) > 100  # the lane change does corner for a while
     assert np.abs(errors).max() < 0.10
+
+
+def test_mu_jump_stiffnesses_reconverge_within_two_seconds_and_the_body_slip_follows():
+    """Steady cornering on R 30 m at 11 m/s (0.41 g), dry mu 1.0 to wet 0.5 under the wheels: before the step the
+    car uses 40 % of the grip, after it 80-100 % (the front axle saturates), where the paper's linear-tyre RLS is
+    gated off and the road-friction EKF (friction.py) takes over. Every cornering sample from 2 s after the first
+    wheel meets the step has both stiffnesses within 10 % of the plant's B C mu Fz (measured: 4.2 % front, 4.0 %
+    rear), so do those from 2 s into the turn up to the step (2.2 %, 1.6 %); the body slip RMS error from the step
+    on is below 0.5 deg, the issue's dlc100 figure (measured 0.23 deg; the paper's estimator alone: 2.2 deg)."""
+    run = run_open_loop("mu_jump")
+    assert run.valid.all()
+    t_step = friction_step_time(run)
+    dry = stiffness_errors_between(run, run.t[np.argmax(np.abs(run.ay_true) >= 1.0)] + 2.0, t_step)
+    wet = stiffness_errors_between(run, t_step + 2.0)
+    assert len(dry) > 500 and len(wet) > 500  # both phases corner for over 2.5 s
+    assert np.abs(dry).max() < 0.10
+    assert np.abs(wet).max() < 0.10
+    after = run.t >= t_step
+    assert np.degrees(rms(run.beta[after] - run.beta_true[after])) < 0.5
 
 
 @pytest.mark.long

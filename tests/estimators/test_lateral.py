@@ -293,6 +293,18 @@ def test_stiffnesses_converge_from_a_wrong_start(lateral_params, slalom_run, sta
     assert out[-1].cornering_stiffness_rear == pytest.approx(24000.0, rel=0.10)
 
 
+def test_friction_path_keeps_out_of_the_linear_region(lateral_params, slalom_run):
+    """In the linear-tyre slalom (the synthetic car's stiffnesses are not the nominal tyre's B C mu Fz at any single
+    mu) the friction EKF runs but never takes over: the RLS is in charge there."""
+    est = LateralEstimator(_synthetic_params(lateral_params, 16000.0, 24000.0), dt=DT)
+    authority = []
+    for s in slalom_run:
+        est.step(*_readings(s, 20.0))
+        authority.append(est.friction_authority)
+    assert est.friction.p_mm < lateral_params.friction_initial_variance  # it did update
+    assert not any(authority)
+
+
 def test_no_update_on_a_straight(lateral_params):
     straight = with_noise(simulate(front=16000.0, rear=24000.0, speed=20.0, steering=lambda t: 0.0, duration=4.0),
                           seed=3, yaw_rate_std=0.003, ay_std=0.05)
@@ -402,6 +414,14 @@ def test_inconsistent_bounds_are_one_line_errors_naming_the_key(estimator_entrie
     entries = dict(estimator_entries)
     entries["lateral_estimator.variance_min"] = Entry(2e8, "(N/rad)^2", "test")
     with pytest.raises(ParameterError, match=r"^lateral_estimator\.variance_min: must be < variance_max$"):
+        LateralEstimatorParams.from_values(entries, prefix="lateral_estimator")
+    entries = dict(estimator_entries)
+    entries["lateral_estimator.friction_min"] = Entry(1.5, "-", "test")
+    with pytest.raises(ParameterError, match=r"^lateral_estimator\.friction_min: must be < friction_max$"):
+        LateralEstimatorParams.from_values(entries, prefix="lateral_estimator")
+    entries = dict(estimator_entries)
+    entries["lateral_estimator.tyre_rear_lateral_shape"] = Entry(2.0, "-", "test")
+    with pytest.raises(ParameterError, match=r"^lateral_estimator\.tyre_rear_lateral_shape: must be < 2\.0"):
         LateralEstimatorParams.from_values(entries, prefix="lateral_estimator")
     entries = dict(estimator_entries)
     entries["lateral_estimator.observer_pole_slip"] = Entry(1.0, "1/s", "test")
