@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from dataclasses import astuple
 
 import numpy as np
 import pytest
@@ -150,7 +151,8 @@ def test_mode_can_switch_between_steps() -> None:
         fresh = VoltageIntegrator(PARAMS, mode=mode).step(DRIVER, YAW, SLIP, TRACTION)[0]
         assert results[mode][0] == fresh
     assert results["off"][0] == results["off"][1]
-    assert len({results["off"][0], results["independent"][0], results["fis"][0]}) == 3
+    # the three modes give three different commands (signal values are not hashable: compare their fields)
+    assert len({astuple(results["off"][0]), astuple(results["independent"][0]), astuple(results["fis"][0])}) == 3
     with pytest.raises(ValueError, match="mode must be one of"):
         integrator.mode = "on"
 

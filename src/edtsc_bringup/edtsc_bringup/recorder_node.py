@@ -4,6 +4,13 @@ Parameters: ``output`` (bag directory to create), ``done_timeout`` [s]. The bag'
 header stamp (sim time), so lockstep bags are deterministic. The node ends by itself once the plant's latched
 /sim/done says N steps were run and every per-step topic holds N messages (or after ``done_timeout``, then the
 bag is marked incomplete and the exit code is 1). Ctrl-C closes the bag too: it stays readable, with metadata.
+
+The recorder polls instead of spinning an executor: every ``POLL_PERIOD`` it takes whatever each subscription's
+DDS reader holds, all at once. An executor wakes the process for every single message (13 a step), and a lone
+message costs several times what one of a batch does (50-100 us vs 15-20 us of CPU, measured here with rclpy
+7.1.6 and Fast DDS); on two cores the recorder's wake-ups were a fifth of the lockstep graph's CPU. The readers'
+queues (STEP_QOS: reliable, 1000 deep) hold many polls' worth, and the lockstep plant never runs more than
+run.recorder_flow_control's 400 steps ahead of what the recorder reports on /sim/recorded.
 """
 
 from __future__ import annotations
@@ -22,6 +29,9 @@ from edtsc_common import topics
 from edtsc_common.errors import ParameterError
 from edtsc_common.ros_node import LATCHED_QOS, STEP_QOS, message_class, run_node
 
+POLL_PERIOD = 0.01  # [s] between two drains of the readers: 2-5 steps of a lockstep run, 2 of a realtime one
+PROGRESS_PERIOD = 0.05  # [s] between two /sim/recorded progress messages and completeness checks
+
 
 class RecorderNode(Node):
     def __init__(self) -> None:
@@ -37,11 +47,15 @@ class RecorderNode(Node):
         self.exit_code = 0
         self._expected: int | None = None
         self._done_at = 0.0
+        # (subscription, callback) pairs drained by poll(); the callbacks run only from there
+        self._readers = []
         for topic in topics.CONTRACT:
             qos = 100 if topic is topics.DIAGNOSTICS else STEP_QOS
-            self.create_subscription(message_class(topic.msgtype), topic.name, self._writer_for(topic.name), qos,
-                                     raw=True)
-        self.create_subscription(UInt64, topics.DONE, self._on_done, LATCHED_QOS)
+            callback = self._writer_for(topic.name)
+            self._readers.append((self.create_subscription(message_class(topic.msgtype), topic.name, callback, qos,
+                                                           raw=True), callback))
+        self._readers.append((self.create_subscription(UInt64, topics.DONE, self._on_done, LATCHED_QOS),
+                              self._on_done))
         self._progress = self.create_publisher(UInt64, topics.RECORDED, 10)
         self._per_step = [t.name for t in topics.CONTRACT if t.per_step]
         # which topics must hold one message per step for the bag to be complete: all of them in lockstep; in
@@ -50,7 +64,7 @@ class RecorderNode(Node):
         required = self.declare_parameter("required_topics", ["all"]).value
         self._required = (list(topics.CONTRACT) if list(required) == ["all"]
                           else [topics.BY_NAME[name] for name in required])
-        self.create_timer(0.05, self._check_complete)
+        self._next_check = 0.0
 
     def _writer_for(self, name: str):
         bag = self._bag
@@ -66,6 +80,23 @@ class RecorderNode(Node):
             bag.write(name, raw, stamp)
 
         return write
+
+    def poll(self) -> None:
+        """One turn of the node's loop (run_node calls it instead of spinning an executor): take every message
+        the readers hold, check completeness now and then, then sleep until the next poll."""
+        started = time.monotonic()
+        for subscription, callback in self._readers:
+            handle = subscription.handle
+            with handle:
+                take = handle.take_message
+                msg_type, raw = subscription.msg_type, subscription.raw
+                while (taken := take(msg_type, raw)) is not None:
+                    callback(taken[0])
+        now = time.monotonic()
+        if now >= self._next_check:
+            self._next_check = now + PROGRESS_PERIOD
+            self._check_complete()
+        time.sleep(max(0.0, POLL_PERIOD - (time.monotonic() - started)))
 
     def _on_done(self, msg: UInt64) -> None:
         self._expected = int(msg.data)

@@ -129,14 +129,19 @@ def run_node(name: str, factory: Callable[[], Node], args: Sequence[str] | None 
     """init, spin, shutdown; a domain error (e.g. a bad parameter) is one line on stderr and exit code 2.
 
     A node with a ``done`` future (the plant, the recorder) ends the process when it completes; the others
-    spin until SIGINT. A node's ``close()`` runs on every exit path (the recorder finalises its bag there).
+    spin until SIGINT. A node with a ``poll()`` method runs it in a loop instead of an executor (it takes its
+    messages itself and sleeps between turns; it gets no timers). A node's ``close()`` runs on every exit path
+    (the recorder finalises its bag there).
     """
     rclpy.init(args=args)
     node = None
     try:
         node = factory()
-        executor = _executor()
-        executor.add_node(node)
+        poll = getattr(node, "poll", None)  # a node that drains its own readers (the recorder) needs no executor
+        executor = None
+        if poll is None:
+            executor = _executor()
+            executor.add_node(node)
         done = getattr(node, "done", None)
         # an explicit spin_once loop: rclpy 7.1.6's EventsExecutor.spin() and spin_until_future_complete()
         # busy-wait at 100 % CPU and ignore SIGINT (measured here); spin_once with a timeout does neither
@@ -149,7 +154,10 @@ def run_node(name: str, factory: Callable[[], Node], args: Sequence[str] | None 
             profiler.enable()
         try:
             while rclpy.ok() and (done is None or not done.done()):
-                executor.spin_once(timeout_sec=0.2)
+                if poll is not None:
+                    poll()
+                else:
+                    executor.spin_once(timeout_sec=0.2)
         finally:
             if profiler is not None:
                 profiler.disable()

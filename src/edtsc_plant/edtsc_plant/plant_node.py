@@ -74,6 +74,7 @@ class PlantNode(StepNode):
         self.create_subscription(message_class(topics.VOLTAGE.msgtype), topics.VOLTAGE.name, self._on_command, STEP_QOS,
                                  raw=True)
         self._published_at = 0.0
+        self._pending_timing: tuple[StepTiming, int] | None = None  # the last applied step's, not yet published
         self._latest: tuple[MotorVoltage, int, float] | None = None  # realtime: (command, its step, arrival)
         self._missed = 0
         self._running = False
@@ -99,6 +100,7 @@ class PlantNode(StepNode):
 
     def _finish(self) -> None:
         self._running = False
+        self._publish_pending_timing()
         self._done_pub.publish(UInt64(data=self._sim.step_index))
         self.publish_status(step_stamp_ns(self._sim.step_index))
         for publisher in self.publishers:  # reliable delivery of the last samples before the process ends
@@ -120,8 +122,15 @@ class PlantNode(StepNode):
         self._publish(topics.MOTOR_FEEDBACK, feedback, stamp)
         self._publish(topics.DRIVER, self._sim.driver_input(), stamp)
         self._published_at = time.monotonic()
+        self._publish_pending_timing()
         self._clock_publisher.publish(ENCAPSULATION + CLOCK_STRUCT.pack(*divmod(stamp, 1_000_000_000)))
         self._publish(topics.GROUND_TRUTH, self._sim.ground_truth(), stamp)
+
+    def _publish_pending_timing(self) -> None:
+        if self._pending_timing is not None:
+            timing, stamp = self._pending_timing
+            self._pending_timing = None
+            self._publish(topics.STEP_TIMING, timing, stamp)
 
     def _publish(self, topic: topics.Topic, value: object, stamp: int) -> None:
         publisher, serialize = self._step_publishers[topic.name]
@@ -130,7 +139,8 @@ class PlantNode(StepNode):
     def _apply(self, command: MotorVoltage, command_step: int, age: float, missed: bool) -> None:
         step = self._sim.step_index
         timing = StepTiming(step=step, command_age=age, deadline_missed=missed, command_step=max(command_step, 0))
-        self._publish(topics.STEP_TIMING, timing, step_stamp_ns(step))
+        # recorder-only, so it goes out after the next step's chain inputs, off the lockstep critical path
+        self._pending_timing = (timing, step_stamp_ns(step))
         self._sim.step(command)
         if self._sim.rejected_commands:
             self.set_status(WARN, f"{self._sim.rejected_commands} non-finite command(s) replaced by 0 V")

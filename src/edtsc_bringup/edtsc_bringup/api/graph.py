@@ -157,6 +157,7 @@ def _run_graph(config: Config, *, domain_id: int, out: Path, progress: Callable[
     if out.exists():
         raise GraphError(f"{out}: output bag already exists")
     executables = [(spec, executable_path(spec.package, spec.executable)) for spec in GRAPH]
+    lockstep = config["run.clock"].value == "lockstep"
     workdir = Path(tempfile.mkdtemp(prefix="edtsc-graph-"))
     params_file = write_params_file(config, workdir / "params.yaml")
     processes: dict[str, subprocess.Popen] = {}
@@ -177,7 +178,8 @@ def _run_graph(config: Config, *, domain_id: int, out: Path, progress: Callable[
             logs[spec.executable] = workdir / f"{spec.executable}.log"
             with open(logs[spec.executable], "wb") as log:
                 processes[spec.executable] = subprocess.Popen(args, env=env, stdout=log, stderr=subprocess.STDOUT,
-                                                              start_new_session=True, preexec_fn=_die_with_parent)
+                                                              start_new_session=True,
+                                                              preexec_fn=_child_setup(spec.executable, batch=lockstep))
         steps, run_wall = _supervise(processes, logs, domain_id=domain_id, progress=progress,
                                      match_timeout=match_timeout, end_timeout=end_timeout)
     except BaseException:  # Ctrl-C included: every node gets SIGINT, the recorder closes its bag
@@ -282,6 +284,32 @@ def _supervise(processes, logs, *, domain_id, progress, match_timeout, end_timeo
         node.destroy_node()
         rclpy.shutdown(context=context)
     return (done_steps[-1] if done_steps else 0), run_wall
+
+
+# Scheduling of the node processes (Linux). In lockstep every node runs under SCHED_BATCH: a node woken by a
+# message then does not preempt the process still publishing the step's other messages (with the default policy the
+# plant, publishing four chain inputs to three to five readers each, was preempted by the first woken estimator
+# and the step's serial part grew; measured here over 10 s of dlc100 in lockstep: 1.5-2.5x real time with the
+# default policy, 2.4-3.1x with SCHED_BATCH). SCHED_BATCH needs no privilege and changes no priority. Realtime
+# runs keep the default policy: there a timer wake-up must not wait for the running process's time slice.
+# The recorder is also off the critical path (plant -> estimators -> controllers -> integrator -> plant; the plant
+# only waits for it beyond run.recorder_flow_control's lag), so it runs at a lower priority, in the gaps the
+# chain leaves while a message is in flight, instead of taking a core from the next node of the chain (measured,
+# three 20 s runs each: nice 10 3.0-3.4x, nice 19 2.9-3.2x, SCHED_IDLE 2.3-3.3x).
+RECORDER_NICENESS = 10
+
+
+def _child_setup(executable: str, *, batch: bool) -> Callable[[], None]:
+    """What a node's child process does between fork and exec."""
+
+    def setup() -> None:
+        _die_with_parent()
+        if batch and hasattr(os, "SCHED_BATCH"):
+            os.sched_setscheduler(0, os.SCHED_BATCH, os.sched_param(0))
+        if executable == "recorder_node":
+            os.nice(RECORDER_NICENESS)
+
+    return setup
 
 
 def _die_with_parent() -> None:
