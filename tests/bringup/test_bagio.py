@@ -40,7 +40,7 @@ def _write_reference(path, messages) -> BagRecorder:
     for stamp, step in messages:
         for name, raw in step:
             bag._writer.write(bag._connections[name], stamp, raw)  # rosbags' own record writer
-            bag.counts[name] += 1
+            bag._written[bag._ids[name]] += 1  # so that close() hands rosbags the counts it counted itself
     return bag
 
 

@@ -34,6 +34,15 @@ _MESSAGE_RECORD_FIELDS = 22
 _CHUNK_LIMIT = 2**20
 
 
+def _extend_chunk(chunk: PendingChunk, records: list[bytes], timestamp_ns: int) -> None:
+    """Append records of time ``timestamp_ns`` to the pending chunk and widen its time range."""
+    chunk.bio.write(b"".join(records))
+    if timestamp_ns < chunk.message_start_time:
+        chunk.message_start_time = timestamp_ns
+    if timestamp_ns > chunk.message_end_time:
+        chunk.message_end_time = timestamp_ns
+
+
 def _close_chunk(storage: McapWriter) -> None:
     """rosbags' ``McapWriter.close_chunk``, record for record, with each channel's Message Index packed in one
     struct call: rosbags writes it one uint64 at a time, 10 ms for a 1 MiB chunk (15 us per step of a run).
@@ -134,7 +143,8 @@ class BagRecorder:
     rosbags' ``Writer.write`` costs about 4 us a message (a list search for the connection, and the record built
     in a fresh BytesIO field by field); at 14 messages per 5 ms step that was a third of the in-process engine's
     time. :meth:`write` and :meth:`write_step` append the very same Message record to rosbags' pending chunk with
-    one struct.pack and keep the same bookkeeping (chunk index, time ranges, channel statistics, message counts),
+    one struct.pack per message and one write per call, and keep the same bookkeeping (chunk index, time ranges;
+    the channel statistics and message counts are counted here and handed over at close),
     so the file is byte for byte what rosbags would write (tests/bringup/test_bagio.py compares the two) while
     rosbags still writes everything else: header, schemas, channels, chunk and summary records, metadata.yaml.
     This leans on rosbags' McapWriter internals, hence the exact pin in requirements.lock.
@@ -145,7 +155,8 @@ class BagRecorder:
         store = typestore()
         self._connections = {t.name: self._writer.add_connection(t.name, t.msgtype, typestore=store) for t in topics}
         self._ids = {name: connection.id for name, connection in self._connections.items()}
-        self.counts = dict.fromkeys(self._connections, 0)
+        # messages per channel id, counted here and handed to rosbags' channel statistics and metadata at close
+        self._written = [0] * (1 + max((c.id for c in self._connections.values()), default=0))
         self._custom = dict(custom or {})
         self._closed = False
         self._storage = self._writer.storage
@@ -163,53 +174,58 @@ class BagRecorder:
         """Several messages of one stamp (topic, CDR bytes), in order: one call per control step."""
         self._append(timestamp_ns, messages)
 
+    @property
+    def counts(self) -> dict[str, int]:
+        """Topic -> messages written so far."""
+        return {name: self._written[cid] for name, cid in self._ids.items()}
+
     def _append(self, timestamp_ns: int, messages: Iterable[tuple[str, bytes]]) -> None:
         storage = self._storage
         ids = self._ids
-        counts = self.counts
-        channel_stats = storage.channel_stats
-        writer_counts = self._writer.counts
+        written = self._written
         pack = _MESSAGE_RECORD.pack
-        chunk = None
-        written = False
+        record_size = _MESSAGE_RECORD.size
+        chunk = storage.chunk
+        index = chunk.msgs
+        offset = chunk.bio.tell()
+        parts: list[bytes] = []  # this chunk's new records, written in one call
+        any_written = False
         for topic, raw in messages:
-            if chunk is None:  # the first message, or the first after a chunk was closed: as McapWriter.write
-                chunk = storage.chunk
-                bio = chunk.bio
-                index = chunk.msgs
-                offset = bio.tell()
-                if timestamp_ns < chunk.message_start_time:
-                    chunk.message_start_time = timestamp_ns
-                if timestamp_ns > chunk.message_end_time:
-                    chunk.message_end_time = timestamp_ns
             cid = ids[topic]
             index[cid].append((timestamp_ns, offset))
-            record = pack(5, _MESSAGE_RECORD_FIELDS + len(raw), cid, 0, timestamp_ns, timestamp_ns)
-            bio.write(record)
-            bio.write(raw)
-            offset += len(record) + len(raw)
-            counts[topic] += 1
-            channel_stats[cid] += 1
-            writer_counts[cid] += 1
-            written = True
-            if offset > _CHUNK_LIMIT:
+            size = len(raw)
+            parts.append(pack(5, _MESSAGE_RECORD_FIELDS + size, cid, 0, timestamp_ns, timestamp_ns))
+            parts.append(raw)
+            offset += record_size + size
+            written[cid] += 1
+            any_written = True
+            if offset > _CHUNK_LIMIT:  # as McapWriter.write: a chunk closes after the record that crosses 1 MiB
+                _extend_chunk(chunk, parts, timestamp_ns)
                 storage.close_chunk()
-                chunk = None
-        if written:
-            if timestamp_ns < storage.message_start_time:
-                storage.message_start_time = timestamp_ns
-            if timestamp_ns > storage.message_end_time:
-                storage.message_end_time = timestamp_ns
-            writer = self._writer  # the bag's time range in metadata.yaml
-            if timestamp_ns < writer.min_timestamp:
-                writer.min_timestamp = timestamp_ns
-            if timestamp_ns > writer.max_timestamp:
-                writer.max_timestamp = timestamp_ns
+                chunk = storage.chunk
+                index = chunk.msgs
+                offset = 0
+                parts = []
+        if not any_written:
+            return
+        if parts:
+            _extend_chunk(chunk, parts, timestamp_ns)
+        # the time ranges McapWriter.write and Writer.write keep (summary statistics, metadata.yaml); every
+        # message of one call has the same time, so once per call is once per message
+        if timestamp_ns < storage.message_start_time:
+            storage.message_start_time = timestamp_ns
+        if timestamp_ns > storage.message_end_time:
+            storage.message_end_time = timestamp_ns
+        writer = self._writer
+        if timestamp_ns < writer.min_timestamp:
+            writer.min_timestamp = timestamp_ns
+        if timestamp_ns > writer.max_timestamp:
+            writer.max_timestamp = timestamp_ns
 
     def missing(self, steps: int, topics: Iterable[Topic] = CONTRACT) -> dict[str, int]:
         """Per-step topics holding fewer than ``steps`` messages -> how many they hold."""
-        return {t.name: self.counts[t.name] for t in topics
-                if t.per_step and t.name in self.counts and self.counts[t.name] < steps}
+        counts = self.counts
+        return {t.name: counts[t.name] for t in topics if t.per_step and t.name in counts and counts[t.name] < steps}
 
     def close(self, *, steps: int | None, extra: Mapping[str, str] = (),
               required: Iterable[Topic] | None = None) -> bool:
@@ -225,6 +241,8 @@ class BagRecorder:
                   "edtsc.short_topics": ",".join(f"{k}={v}" for k, v in sorted(short.items())) or "none"}
         for key, value in custom.items():
             self._writer.set_custom_data(key, str(value))
+        for cid in self._ids.values():  # what rosbags would have counted message by message
+            self._storage.channel_stats[cid] = self._writer.counts[cid] = self._written[cid]
         self._writer.close()
         os.replace(self.partial, self.path)
         self._closed = True

@@ -75,9 +75,9 @@ class FastSerializer:
     def __init__(self, topic: Topic, *, frame_id: str = "base_link"):
         leaves: list = []
         end = _layout(message_class(topic.msgtype), "", 0, frame_id, leaves)
-        fmt = ["<"]
+        fmt = ["<4s"]  # the encapsulation header, then the message (offsets count from its end)
         position = 0
-        arguments: list[str] = []  # one Python expression per packed leaf, in layout order
+        arguments: list[str] = ["ENCAPSULATION"]  # one Python expression per packed leaf, in layout order
         constants: dict[str, Any] = {}
         signal = topic.signal
         paths = _IMU_PATHS if signal is signals.ImuReading else {}
@@ -98,7 +98,7 @@ class FastSerializer:
         # Python call (the closure-per-leaf version cost 7 us a message, this one about 1.5 us)
         source = ("def serialize(stamp_ns, value):\n"
                   "    sec, nsec = divmod(stamp_ns, 1000000000)\n"
-                  f"    return ENCAPSULATION + pack({', '.join(arguments)})\n")
+                  f"    return pack({', '.join(arguments)})\n")
         namespace = {"ENCAPSULATION": ENCAPSULATION, "pack": self._struct.pack, **constants}
         exec(compile(source, f"<FastSerializer {topic.msgtype}>", "exec"), namespace)
         self.serialize: Callable[[int, Any], bytes] = namespace["serialize"]

@@ -9,11 +9,12 @@ nodes' once-a-second statuses.
 
 from __future__ import annotations
 
+import gc
 import time
 from collections.abc import Callable
 from pathlib import Path
 
-from edtsc_bringup.api.cores import build_closed_loop
+from edtsc_bringup.api.cores import ClosedLoop, build_closed_loop
 from edtsc_bringup.api.result import RunResult, run_custom_data
 from edtsc_bringup.bagio import BagRecorder, typestore
 from edtsc_common import topics
@@ -26,21 +27,30 @@ from edtsc_common.signals import StepTiming
 def run_inprocess(config: Config, *, out: Path, progress: Callable[[float, float], None] | None = None) -> RunResult:
     """Run the closed loop to the scenario's end (or run.duration) and record every contract topic to ``out``."""
     values = config.values_dict()
+    _warm_up(build_closed_loop(values))
     loop = build_closed_loop(values)
     plant = loop.plant
     max_steps = round(loop.run.duration / CONTROL_PERIOD) if loop.run.duration > 0 else None
-    # (topic, frame) serialisers, in the order a step records them (docs/ARCHITECTURE.md data flow)
+    # one serialiser per topic (ground truth in the world frame), bound to locals for the loop below
     pack = {t.name: FastSerializer(t, frame_id="map" if t is topics.GROUND_TRUTH else "base_link").serialize
             for t in topics.CONTRACT if t.signal is not None}
+    T = topics
+    pack_imu, pack_wheels, pack_feedback, pack_driver, pack_truth = (
+        pack[T.IMU.name], pack[T.WHEELS.name], pack[T.MOTOR_FEEDBACK.name], pack[T.DRIVER.name],
+        pack[T.GROUND_TRUTH.name])
+    pack_traction, pack_lateral, pack_yaw, pack_slip, pack_voltage, pack_fis, pack_timing = (
+        pack[T.TRACTION.name], pack[T.LATERAL.name], pack[T.YAW.name], pack[T.SLIP.name], pack[T.VOLTAGE.name],
+        pack[T.FIS.name], pack[T.STEP_TIMING.name])
     clock = CLOCK_STRUCT.pack
     bag = BagRecorder(out, custom=run_custom_data(config, "inprocess"))
     write_step = bag.write_step
-    clock_name, timing_name = topics.CLOCK.name, topics.STEP_TIMING.name
-    packers = tuple((name, pack[name]) for name in (
-        topics.IMU.name, topics.WHEELS.name, topics.MOTOR_FEEDBACK.name, topics.DRIVER.name, topics.GROUND_TRUTH.name,
-        topics.TRACTION.name, topics.LATERAL.name, topics.YAW.name, topics.SLIP.name, topics.VOLTAGE.name,
-        topics.FIS.name))
-    pack_timing = pack[timing_name]
+    torque_observer, lateral_estimator = loop.torque_observer.step, loop.lateral_estimator.step
+    yaw_controller, slip_controller, integrator = (loop.yaw_controller.step, loop.slip_controller.step,
+                                                   loop.integrator.step)
+    # Everything built so far (modules, cores, numba dispatchers) lives for the whole run: moved out of the
+    # collector's sight, a full collection no longer walks it (three of them cost 80 ms of a 0.4 s dlc100 run)
+    gc.collect()
+    gc.freeze()
     started = time.perf_counter()
     try:
         while not plant.finished and (max_steps is None or plant.step_index < max_steps):
@@ -48,19 +58,27 @@ def run_inprocess(config: Config, *, out: Path, progress: Callable[[float, float
             stamp = step_stamp_ns(k)
             imu, wheels, feedback = plant.sensors()
             driver = plant.driver_input()
-            truth = plant.ground_truth()
-            traction = loop.torque_observer.step(feedback, wheels, imu)
-            lateral = loop.lateral_estimator.step(imu, driver, wheels, feedback)
-            yaw = loop.yaw_controller.step(imu, driver, wheels, lateral)
-            slip = loop.slip_controller.step(traction, driver)
-            command, fis = loop.integrator.step(driver, yaw, slip, traction)
-            sec, nsec = divmod(stamp, 1_000_000_000)
+            traction = torque_observer(feedback, wheels, imu)
+            lateral = lateral_estimator(imu, driver, wheels, feedback)
+            yaw = yaw_controller(imu, driver, wheels, lateral)
+            slip = slip_controller(traction, driver)
+            command, fis = integrator(driver, yaw, slip, traction)
             timing = StepTiming(step=k, command_age=0.0, deadline_missed=False, command_step=k)
-            values = (imu, wheels, feedback, driver, truth, traction, lateral, yaw, slip, command, fis)
+            # the order a lockstep ROS step publishes them (docs/ARCHITECTURE.md data flow)
             write_step(stamp, (
-                (clock_name, ENCAPSULATION + clock(sec, nsec)),
-                *[(name, serialize(stamp, value)) for (name, serialize), value in zip(packers, values, strict=True)],
-                (timing_name, pack_timing(stamp, timing)),
+                (T.CLOCK.name, ENCAPSULATION + clock(*divmod(stamp, 1_000_000_000))),
+                (T.IMU.name, pack_imu(stamp, imu)),
+                (T.WHEELS.name, pack_wheels(stamp, wheels)),
+                (T.MOTOR_FEEDBACK.name, pack_feedback(stamp, feedback)),
+                (T.DRIVER.name, pack_driver(stamp, driver)),
+                (T.GROUND_TRUTH.name, pack_truth(stamp, plant.ground_truth())),
+                (T.TRACTION.name, pack_traction(stamp, traction)),
+                (T.LATERAL.name, pack_lateral(stamp, lateral)),
+                (T.YAW.name, pack_yaw(stamp, yaw)),
+                (T.SLIP.name, pack_slip(stamp, slip)),
+                (T.VOLTAGE.name, pack_voltage(stamp, command)),
+                (T.FIS.name, pack_fis(stamp, fis)),
+                (T.STEP_TIMING.name, pack_timing(stamp, timing)),
             ))
             plant.step(command)
             if progress is not None and k % 200 == 0:
@@ -70,9 +88,25 @@ def run_inprocess(config: Config, *, out: Path, progress: Callable[[float, float
     except BaseException:
         bag.close(steps=None, extra={"edtsc.aborted": "true"})
         raise
+    finally:
+        gc.unfreeze()
     wall = time.perf_counter() - started
     complete = bag.close(steps=steps)
     return RunResult(bag=out, steps=steps, sim_time=steps * CONTROL_PERIOD, wall_time=wall, complete=complete)
+
+
+def _warm_up(loop: ClosedLoop) -> None:
+    """One step of every core on a throw-away loop, as each node does at start-up (signals.WARM_UP_IMU):
+    numba's cache loads and first-call dispatch happen before the clock starts, in both engines alike."""
+    imu, wheels, feedback = loop.plant.sensors()
+    driver = loop.plant.driver_input()
+    loop.plant.ground_truth()
+    traction = loop.torque_observer.step(feedback, wheels, imu)
+    lateral = loop.lateral_estimator.step(imu, driver, wheels, feedback)
+    yaw = loop.yaw_controller.step(imu, driver, wheels, lateral)
+    slip = loop.slip_controller.step(traction, driver)
+    command, _ = loop.integrator.step(driver, yaw, slip, traction)
+    loop.plant.step(command)
 
 
 def _final_diagnostics(loop, steps: int) -> bytes:
