@@ -10,7 +10,7 @@ DDS reader holds, all at once. An executor wakes the process for every single me
 message costs several times what one of a batch does (50-100 us vs 15-20 us of CPU, measured here with rclpy
 7.1.6 and Fast DDS); on two cores the recorder's wake-ups were a fifth of the lockstep graph's CPU. The readers'
 queues (STEP_QOS: reliable, 1000 deep) hold many polls' worth, and the lockstep plant never runs more than
-run.recorder_flow_control's 400 steps ahead of what the recorder reports on /sim/recorded.
+plant_node.RECORDER_MAX_LAG (30) steps ahead of what the recorder reports on /sim/recorded.
 """
 
 from __future__ import annotations
@@ -30,7 +30,8 @@ from edtsc_common.errors import ParameterError
 from edtsc_common.ros_node import LATCHED_QOS, STEP_QOS, message_class, run_node
 
 POLL_PERIOD = 0.01  # [s] between two drains of the readers: 2-5 steps of a lockstep run, 2 of a realtime one
-PROGRESS_PERIOD = 0.05  # [s] between two /sim/recorded progress messages and completeness checks
+FINAL_DIAGNOSTICS_GRACE = 0.2  # [s] of polling after the last step arrived, for the nodes' final statuses
+PROGRESS_PERIOD = 0.0  # [s] between two /sim/recorded progress messages and completeness checks: every poll
 
 
 class RecorderNode(Node):
@@ -65,6 +66,7 @@ class RecorderNode(Node):
         self._required = (list(topics.CONTRACT) if list(required) == ["all"]
                           else [topics.BY_NAME[name] for name in required])
         self._next_check = 0.0
+        self._complete_at: float | None = None
 
     def _writer_for(self, name: str):
         bag = self._bag
@@ -110,7 +112,13 @@ class RecorderNode(Node):
             return
         missing = self._bag.missing(self._expected, self._required)
         if not missing:
-            self._close()
+            # every step is in; the nodes' last /diagnostics (the plant's final status, with its missed deadlines,
+            # goes out just before /sim/done, on another topic) get a short grace to arrive too
+            now = time.monotonic()
+            if self._complete_at is None:
+                self._complete_at = now
+            if now - self._complete_at >= FINAL_DIAGNOSTICS_GRACE:
+                self._close()
         elif time.monotonic() - self._done_at > self._done_timeout:
             summary = ", ".join(f"{k} {v}/{self._expected}" for k, v in sorted(missing.items()))
             self.get_logger().error(f"bag incomplete after {self._done_timeout:g} s: {summary}")

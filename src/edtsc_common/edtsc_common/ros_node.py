@@ -8,9 +8,12 @@ node's output a pure function of the step's inputs, whatever order DDS delivers 
 
 from __future__ import annotations
 
+import contextlib
 import os
+import queue
 import struct
 import sys
+import threading
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -37,6 +40,42 @@ LATCHED_QOS = QoSProfile(
 )
 MAX_PENDING_STAMPS = 200  # 1 s of steps; older incomplete stamps are dropped and counted
 DIAGNOSTIC_PERIOD_STEPS = 200  # a status every 1 s of sim time, and at once when the status changes
+
+class BackgroundPublisher:
+    """Publishes messages nobody in the control loop waits for (the plant's /clock, ground truth and step timing:
+    recorder-only) from a thread of lower priority, so they never hold up the loop's own messages.
+
+    A DDS publish costs 50-100 us of CPU in the lockstep graph; the plant's three recorder-only publishes each
+    step otherwise sit between its chain outputs and the next woken node on a 2-core machine. rclpy releases the
+    GIL while publishing. Order per publisher is kept (one FIFO queue); :meth:`flush` returns once everything
+    queued is published, before the node signals its end.
+    """
+
+    def __init__(self, *, niceness: int = 10) -> None:
+        self._queue: queue.SimpleQueue = queue.SimpleQueue()
+        self._niceness = niceness
+        self._thread = threading.Thread(target=self._run, name="background-publisher", daemon=True)
+        self._thread.start()
+
+    def publish(self, publisher: Any, data: bytes) -> None:
+        self._queue.put((publisher, data))
+
+    def flush(self) -> None:
+        done = threading.Event()
+        self._queue.put((None, done))
+        done.wait()
+
+    def _run(self) -> None:
+        with contextlib.suppress(AttributeError, OSError):  # Linux: a thread's own nice value, by its thread id
+            os.setpriority(os.PRIO_PROCESS, threading.get_native_id(), self._niceness)
+        get = self._queue.get
+        while True:
+            publisher, data = get()
+            if publisher is None:
+                data.set()
+            else:
+                publisher.publish(data)
+
 
 class StepNode(Node):
     """Base of the estimator and controller nodes. Subclasses set the inputs and implement :meth:`compute`."""

@@ -26,7 +26,7 @@ from std_msgs.msg import UInt64
 
 from edtsc_common import topics
 from edtsc_common.cdr import CLOCK_STRUCT, ENCAPSULATION, FastDeserializer, FastSerializer
-from edtsc_common.ros_node import LATCHED_QOS, STEP_QOS, StepNode, message_class, run_node
+from edtsc_common.ros_node import LATCHED_QOS, STEP_QOS, BackgroundPublisher, StepNode, message_class, run_node
 from edtsc_common.ros_params import declare_config_parameters
 from edtsc_common.run import CONTROL_PERIOD, RunParams, step_stamp_ns
 from edtsc_common.signals import MotorVoltage, StepTiming
@@ -35,7 +35,11 @@ from edtsc_plant.simulator import PlantSimulator
 
 OK, WARN, ERROR = 0, 1, 2
 STEP0_RESEND_PERIOD = 1.0  # [s] wall clock
-RECORDER_MAX_LAG = 400  # [steps] how far lockstep may run ahead of the recorder (queues hold 1000)
+# [steps] how far lockstep may run ahead of the recorder. Bounded by Fast DDS's shared-memory transport, not by the
+# 1000-deep queues: its defaults give each process a 512-descriptor port and each writer a 512 KiB segment, and
+# a recorder 400 steps behind (5200 messages) overflowed them; the dropped samples then waited for the writer's
+# periodic heartbeat to be repaired, a 2.5 s stall of the run (measured). 30 steps are 390 messages.
+RECORDER_MAX_LAG = 30
 RECORDER_TIMEOUT = 30.0  # [s] wall clock without recorder progress while held: the recorder is gone
 OUTPUTS = (topics.DRIVER, topics.WHEELS, topics.MOTOR_FEEDBACK, topics.GROUND_TRUTH, topics.STEP_TIMING)
 
@@ -49,6 +53,8 @@ class PlantNode(StepNode):
         # progress on /sim/recorded), so a slow recorder can never overflow a queue and lose a message
         self._recorder_flow_control = self.declare_parameter("run.recorder_flow_control", False).value
         self._recorded = 0
+        self._recorder_holds = 0  # times the plant waited for the recorder (diagnostics)
+        self._held_seconds = 0.0  # [s] wall clock spent waiting for it
         self._held_since: float | None = None
         self._run = RunParams.from_values(values, prefix="run")
         params = load_plant_params(values)
@@ -75,6 +81,7 @@ class PlantNode(StepNode):
                                  raw=True)
         self._published_at = 0.0
         self._pending_timing: tuple[StepTiming, int] | None = None  # the last applied step's, not yet published
+        self._background = BackgroundPublisher()  # the recorder-only topics: clock, ground truth, step timing
         self._latest: tuple[MotorVoltage, int, float] | None = None  # realtime: (command, its step, arrival)
         self._missed = 0
         self._running = False
@@ -101,8 +108,9 @@ class PlantNode(StepNode):
     def _finish(self) -> None:
         self._running = False
         self._publish_pending_timing()
+        self._background.flush()  # every step's messages are out before /sim/done says how many there are
+        self.publish_status(step_stamp_ns(self._sim.step_index))  # before /sim/done: the recorder closes after it
         self._done_pub.publish(UInt64(data=self._sim.step_index))
-        self.publish_status(step_stamp_ns(self._sim.step_index))
         for publisher in self.publishers:  # reliable delivery of the last samples before the process ends
             publisher.wait_for_all_acked(Duration(seconds=2.0))
         if not self.done.done():
@@ -123,14 +131,17 @@ class PlantNode(StepNode):
         self._publish(topics.DRIVER, self._sim.driver_input(), stamp)
         self._published_at = time.monotonic()
         self._publish_pending_timing()
-        self._clock_publisher.publish(ENCAPSULATION + CLOCK_STRUCT.pack(*divmod(stamp, 1_000_000_000)))
-        self._publish(topics.GROUND_TRUTH, self._sim.ground_truth(), stamp)
+        background = self._background.publish
+        background(self._clock_publisher, ENCAPSULATION + CLOCK_STRUCT.pack(*divmod(stamp, 1_000_000_000)))
+        truth_publisher, truth_serialize = self._step_publishers[topics.GROUND_TRUTH.name]
+        background(truth_publisher, truth_serialize(stamp, self._sim.ground_truth()))
 
     def _publish_pending_timing(self) -> None:
         if self._pending_timing is not None:
             timing, stamp = self._pending_timing
             self._pending_timing = None
-            self._publish(topics.STEP_TIMING, timing, stamp)
+            publisher, serialize = self._step_publishers[topics.STEP_TIMING.name]
+            self._background.publish(publisher, serialize(stamp, timing))
 
     def _publish(self, topic: topics.Topic, value: object, stamp: int) -> None:
         publisher, serialize = self._step_publishers[topic.name]
@@ -161,12 +172,14 @@ class PlantNode(StepNode):
             self._finish()
         elif self._recorder_flow_control and self._sim.step_index - self._recorded > RECORDER_MAX_LAG:
             self._held_since = time.monotonic()  # resumed by _on_recorded
+            self._recorder_holds += 1
         else:
             self._publish_outputs()
 
     def _on_recorded(self, msg: UInt64) -> None:
         self._recorded = max(self._recorded, int(msg.data))
         if self._held_since is not None and self._sim.step_index - self._recorded <= RECORDER_MAX_LAG // 2:
+            self._held_seconds += time.monotonic() - self._held_since
             self._held_since = None
             self._publish_outputs()
 
@@ -213,7 +226,8 @@ class PlantNode(StepNode):
     def status_values(self) -> dict[str, str]:
         values = super().status_values()
         values.update(step=str(self._sim.step_index), missed_deadlines=str(self._missed),
-                      rejected_commands=str(self._sim.rejected_commands), clock=self._run.clock)
+                      rejected_commands=str(self._sim.rejected_commands), clock=self._run.clock,
+                      recorder_holds=str(self._recorder_holds), recorder_hold_time=f"{self._held_seconds:.3f}")
         return values
 
 
