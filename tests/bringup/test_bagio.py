@@ -1,9 +1,9 @@
 """BagRecorder's fast Message-record path writes exactly the file rosbags' own Writer.write would.
 
 The reference bag goes through rosbags' public ``Writer.write`` and its own chunk writer; the other through
-``BagRecorder.write`` and ``write_step`` and BagRecorder's chunk writer. Both see the same messages (varied
-lengths, several per stamp, enough to fill four 1 MiB chunks); the .mcap files must be equal byte for byte and
-the metadata equal, and an independent reader (the ``mcap`` package) must return every message.
+``BagRecorder.write``, ``write_step`` and ``step_writer`` and BagRecorder's chunk writer. Both see the same
+messages (varied lengths, several per stamp, enough to fill four 1 MiB chunks); the .mcap files must be equal
+byte for byte and the metadata equal, and an independent reader (the ``mcap`` package) must return every message.
 """
 
 from __future__ import annotations
@@ -27,8 +27,10 @@ def _messages(steps: int, seed: int = 7) -> list[tuple[int, list[tuple[str, byte
     for k in range(steps):
         stamp = 1_000_000_000 + k * 5_000_000
         sec, nsec = divmod(stamp, 1_000_000_000)
-        step = [(name, b"\x00\x01\x00\x00" + struct.pack("<iI", sec, nsec) + rng.randbytes(rng.randrange(8, 400)))
-                for name in PER_STEP]
+        # steps 500-1099 keep each topic's size (the engine's case, the step writer's fast path); the others vary
+        step = [(name, b"\x00\x01\x00\x00" + struct.pack("<iI", sec, nsec)
+                 + rng.randbytes(50 + 23 * i if 500 <= k < 1100 else rng.randrange(8, 400)))
+                for i, name in enumerate(PER_STEP)]
         out.append((stamp, step))
     return out
 
@@ -51,9 +53,12 @@ def bags(tmp_path_factory):
     reference = _write_reference(root / "reference" / "run", messages)
     reference.close(steps=len(messages))
     fast = BagRecorder(root / "fast" / "run")
-    for stamp, step in messages[:800]:
+    for stamp, step in messages[:400]:
         fast.write_step(stamp, step)
-    for _stamp, step in messages[800:]:
+    write = fast.step_writer(PER_STEP)
+    for stamp, step in messages[400:1200]:  # the in-process engine's path, through a chunk boundary
+        write(stamp, [raw for _name, raw in step])
+    for _stamp, step in messages[1200:]:
         for name, raw in step:
             fast.write(name, raw)  # the recorder node's path: the stamp read from the header
     fast.close(steps=len(messages))

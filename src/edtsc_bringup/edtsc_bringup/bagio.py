@@ -12,9 +12,10 @@ import os
 import shutil
 import struct
 from collections import defaultdict
-from collections.abc import Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from functools import partial
 from io import BytesIO
+from itertools import chain
 from pathlib import Path
 
 from rosbags.rosbag2 import CompressionMode, StoragePlugin, Writer
@@ -43,6 +44,19 @@ def _extend_chunk(chunk: PendingChunk, records: list[bytes], timestamp_ns: int) 
         chunk.message_end_time = timestamp_ns
 
 
+def _widen_time_range(storage: McapWriter, writer: Writer, timestamp_ns: int) -> None:
+    """The time ranges McapWriter.write and Writer.write keep (summary statistics, metadata.yaml); every message
+    of one call has the same time, so once per call is once per message."""
+    if timestamp_ns < storage.message_start_time:
+        storage.message_start_time = timestamp_ns
+    if timestamp_ns > storage.message_end_time:
+        storage.message_end_time = timestamp_ns
+    if timestamp_ns < writer.min_timestamp:
+        writer.min_timestamp = timestamp_ns
+    if timestamp_ns > writer.max_timestamp:
+        writer.max_timestamp = timestamp_ns
+
+
 def _close_chunk(storage: McapWriter) -> None:
     """rosbags' ``McapWriter.close_chunk``, record for record, with each channel's Message Index packed in one
     struct call: rosbags writes it one uint64 at a time, 10 ms for a 1 MiB chunk (15 us per step of a run).
@@ -67,8 +81,7 @@ def _close_chunk(storage: McapWriter) -> None:
     offsets: list[tuple[int, int]] = []
     for cid, entries in chunk.msgs.items():
         offsets.append((cid, out.tell()))
-        flat = [value for entry in entries for value in entry]
-        index = struct.pack(f"<HI{len(flat)}Q", cid, 8 * len(flat), *flat)
+        index = struct.pack(f"<HI{2 * len(entries)}Q", cid, 16 * len(entries), *chain.from_iterable(entries))
         out.write(struct.pack("<BQ", 0x07, len(index)))
         out.write(index)
     chunk_index = BytesIO()
@@ -157,6 +170,7 @@ class BagRecorder:
         self._ids = {name: connection.id for name, connection in self._connections.items()}
         # messages per channel id, counted here and handed to rosbags' channel statistics and metadata at close
         self._written = [0] * (1 + max((c.id for c in self._connections.values()), default=0))
+        self._step_writers: list[tuple[list[int], list[int]]] = []  # (channel ids, [steps]) of step_writer()s
         self._custom = dict(custom or {})
         self._closed = False
         self._storage = self._writer.storage
@@ -174,10 +188,75 @@ class BagRecorder:
         """Several messages of one stamp (topic, CDR bytes), in order: one call per control step."""
         self._append(timestamp_ns, messages)
 
+    def step_writer(self, topic_names: Sequence[str]) -> Callable[[int, Sequence[bytes]], None]:
+        """``write(stamp, raws)``: the messages of ``topic_names`` (one each, in that order) at one stamp, as
+        :meth:`write_step` writes them, for a caller that records the same topics every step (the in-process
+        engine). Of the Message records only the two times change from step to step, so each record is a
+        constant prefix (opcode, length, channel, sequence), the step's packed times and the data; a step whose
+        sizes differ from the last one's, or that would cross the chunk limit, goes through :meth:`write_step`.
+        """
+        names = tuple(topic_names)
+        cids = [self._ids[name] for name in names]
+        count = len(cids)
+        times = struct.Struct("<QQ").pack
+        storage = self._storage
+        steps = [0]  # steps written through this writer: its messages' counts, added in by ``counts``
+        self._step_writers.append((cids, steps))
+        # per layout (the tuple of message sizes): the records' constant prefixes interleaved with placeholders
+        # for the step's times and data, the records' offsets in the step's block, and the block's length
+        sizes_now: tuple[int, ...] | None = None
+        template: list = []
+        offsets: list[int] = []
+        length = 0
+        # per chunk: each channel's Message Index list's append
+        chunk_now = None
+        appends: list = []
+
+        def plan(sizes: tuple[int, ...]) -> None:
+            nonlocal sizes_now, template, offsets, length
+            template, offsets, position = [], [], 0
+            for cid, size in zip(cids, sizes, strict=True):
+                template += (struct.pack("<BQHI", 5, _MESSAGE_RECORD_FIELDS + size, cid, 0), None, None)
+                offsets.append(position)
+                position += _MESSAGE_RECORD.size + size
+            sizes_now, length = sizes, position
+
+        def write(timestamp_ns: int, raws: Sequence[bytes]) -> None:
+            nonlocal chunk_now, appends
+            sizes = tuple(map(len, raws))
+            if sizes != sizes_now:
+                plan(sizes)
+            chunk = storage.chunk
+            start = chunk.bio.tell()
+            if start + length > _CHUNK_LIMIT:  # the chunk closes within this step: the general path
+                self._append(timestamp_ns, zip(names, raws, strict=True))
+                return
+            if chunk is not chunk_now:
+                chunk_now, appends = chunk, [chunk.msgs[cid].append for cid in cids]
+            parts = template[:]
+            parts[1::3] = (times(timestamp_ns, timestamp_ns),) * count
+            parts[2::3] = raws
+            for append, offset in zip(appends, offsets, strict=True):
+                append((timestamp_ns, start + offset))
+            steps[0] += 1
+            _extend_chunk(chunk, parts, timestamp_ns)
+            _widen_time_range(storage, self._writer, timestamp_ns)
+
+        return write
+
     @property
     def counts(self) -> dict[str, int]:
         """Topic -> messages written so far."""
-        return {name: self._written[cid] for name, cid in self._ids.items()}
+        return {name: self._written[cid] for name, cid in self._ids.items()} if not self._step_writers else {
+            name: count for name, count in zip(self._ids, self._channel_counts(), strict=True)}
+
+    def _channel_counts(self) -> list[int]:
+        """Messages per channel, in ``self._ids`` order: the per-message counts plus the step writers' steps."""
+        written = list(self._written)
+        for cids, steps in self._step_writers:
+            for cid in cids:
+                written[cid] += steps[0]
+        return [written[cid] for cid in self._ids.values()]
 
     def _append(self, timestamp_ns: int, messages: Iterable[tuple[str, bytes]]) -> None:
         storage = self._storage
@@ -210,17 +289,7 @@ class BagRecorder:
             return
         if parts:
             _extend_chunk(chunk, parts, timestamp_ns)
-        # the time ranges McapWriter.write and Writer.write keep (summary statistics, metadata.yaml); every
-        # message of one call has the same time, so once per call is once per message
-        if timestamp_ns < storage.message_start_time:
-            storage.message_start_time = timestamp_ns
-        if timestamp_ns > storage.message_end_time:
-            storage.message_end_time = timestamp_ns
-        writer = self._writer
-        if timestamp_ns < writer.min_timestamp:
-            writer.min_timestamp = timestamp_ns
-        if timestamp_ns > writer.max_timestamp:
-            writer.max_timestamp = timestamp_ns
+        _widen_time_range(storage, self._writer, timestamp_ns)
 
     def missing(self, steps: int, topics: Iterable[Topic] = CONTRACT) -> dict[str, int]:
         """Per-step topics holding fewer than ``steps`` messages -> how many they hold."""
@@ -241,8 +310,9 @@ class BagRecorder:
                   "edtsc.short_topics": ",".join(f"{k}={v}" for k, v in sorted(short.items())) or "none"}
         for key, value in custom.items():
             self._writer.set_custom_data(key, str(value))
-        for cid in self._ids.values():  # what rosbags would have counted message by message
-            self._storage.channel_stats[cid] = self._writer.counts[cid] = self._written[cid]
+        for cid, count in zip(self._ids.values(), self._channel_counts(), strict=True):
+            # what rosbags would have counted message by message
+            self._storage.channel_stats[cid] = self._writer.counts[cid] = count
         self._writer.close()
         os.replace(self.partial, self.path)
         self._closed = True

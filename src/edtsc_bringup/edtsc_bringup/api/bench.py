@@ -21,6 +21,11 @@ def bench_graph(*, duration: float = BENCH_DURATION) -> dict[str, float]:
                         overrides=["scenario.run_out=450.0", f"scenario.duration={duration}"])
     workdir = Path(tempfile.mkdtemp(prefix="edtsc-bench-"))
     try:
+        # an untimed 2 s in-process run first, as a benchmark's warm-up round: numba's caches, the allocator's
+        # arenas and the page cache are then warm for the timed run (the graph's nodes warm up at start-up too;
+        # without it the in-process figure is 4-5 % lower)
+        warm_up = run_config(scenario=BENCH_SCENARIO, mode="fis", clock="lockstep", duration=2.0)
+        execute(warm_up, engine="inprocess", out=workdir / "warm-up", quiet=True)
         inprocess = execute(config, engine="inprocess", out=workdir / "inprocess", quiet=True)
         lockstep = execute(config, engine="ros", out=workdir / "lockstep", quiet=True)
     finally:

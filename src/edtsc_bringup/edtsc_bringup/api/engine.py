@@ -43,7 +43,10 @@ def run_inprocess(config: Config, *, out: Path, progress: Callable[[float, float
         pack[T.FIS.name], pack[T.STEP_TIMING.name])
     clock = CLOCK_STRUCT.pack
     bag = BagRecorder(out, custom=run_custom_data(config, "inprocess"))
-    write_step = bag.write_step
+    # the order a lockstep ROS step publishes them (docs/ARCHITECTURE.md data flow)
+    write_step = bag.step_writer([t.name for t in (
+        T.CLOCK, T.IMU, T.WHEELS, T.MOTOR_FEEDBACK, T.DRIVER, T.GROUND_TRUTH, T.TRACTION, T.LATERAL, T.YAW, T.SLIP,
+        T.VOLTAGE, T.FIS, T.STEP_TIMING)])
     torque_observer, lateral_estimator = loop.torque_observer.step, loop.lateral_estimator.step
     yaw_controller, slip_controller, integrator = (loop.yaw_controller.step, loop.slip_controller.step,
                                                    loop.integrator.step)
@@ -64,21 +67,20 @@ def run_inprocess(config: Config, *, out: Path, progress: Callable[[float, float
             slip = slip_controller(traction, driver)
             command, fis = integrator(driver, yaw, slip, traction)
             timing = StepTiming(step=k, command_age=0.0, deadline_missed=False, command_step=k)
-            # the order a lockstep ROS step publishes them (docs/ARCHITECTURE.md data flow)
             write_step(stamp, (
-                (T.CLOCK.name, ENCAPSULATION + clock(*divmod(stamp, 1_000_000_000))),
-                (T.IMU.name, pack_imu(stamp, imu)),
-                (T.WHEELS.name, pack_wheels(stamp, wheels)),
-                (T.MOTOR_FEEDBACK.name, pack_feedback(stamp, feedback)),
-                (T.DRIVER.name, pack_driver(stamp, driver)),
-                (T.GROUND_TRUTH.name, pack_truth(stamp, plant.ground_truth())),
-                (T.TRACTION.name, pack_traction(stamp, traction)),
-                (T.LATERAL.name, pack_lateral(stamp, lateral)),
-                (T.YAW.name, pack_yaw(stamp, yaw)),
-                (T.SLIP.name, pack_slip(stamp, slip)),
-                (T.VOLTAGE.name, pack_voltage(stamp, command)),
-                (T.FIS.name, pack_fis(stamp, fis)),
-                (T.STEP_TIMING.name, pack_timing(stamp, timing)),
+                ENCAPSULATION + clock(*divmod(stamp, 1_000_000_000)),
+                pack_imu(stamp, imu),
+                pack_wheels(stamp, wheels),
+                pack_feedback(stamp, feedback),
+                pack_driver(stamp, driver),
+                pack_truth(stamp, plant.ground_truth()),
+                pack_traction(stamp, traction),
+                pack_lateral(stamp, lateral),
+                pack_yaw(stamp, yaw),
+                pack_slip(stamp, slip),
+                pack_voltage(stamp, command),
+                pack_fis(stamp, fis),
+                pack_timing(stamp, timing),
             ))
             plant.step(command)
             if progress is not None and k % 200 == 0:
