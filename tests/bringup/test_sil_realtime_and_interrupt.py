@@ -11,8 +11,8 @@ from pathlib import Path
 
 import pytest
 
-from edtsc_bringup.api.graph import executable_path
-from edtsc_bringup.api.sim import execute, run_config
+from edtsc_bringup.api.graph import executable_path, run_graph
+from edtsc_bringup.api.sim import run_config
 from edtsc_bringup.bagio import custom_data, read_messages
 from edtsc_common import topics
 
@@ -27,7 +27,10 @@ def _no_node_processes_left() -> bool:
 
 def test_realtime_run_holds_200_hz_and_records_every_step(tmp_path: Path) -> None:
     config = run_config(scenario="dlc40", mode="fis", clock="realtime", duration=STEPS * 0.005)
-    result = execute(config, engine="ros", out=tmp_path / "rt", quiet=True)
+    shown: list[tuple[float, float]] = []
+    result = run_graph(config, out=tmp_path / "rt", progress=lambda sim, wall: shown.append((sim, wall)))
+    # the progress display follows the run (the plant's once-a-second status), not only its end
+    assert any(0.0 < sim < STEPS * 0.005 for sim, _ in shown), shown
     assert result.complete and result.steps == STEPS
     # wall clock held: 4 s of sim time in 4 s of wall time (tolerance: timer jitter of a loaded 2-core machine
     # shared by eight processes; a lockstep-speed run would take ~2 s, a stalled one far more)
@@ -56,8 +59,10 @@ def test_realtime_run_holds_200_hz_and_records_every_step(tmp_path: Path) -> Non
     missed = sum(m.deadline_missed for m in steady)
     assert missed < 0.35 * len(steady), f"{missed} of {len(steady)} deadlines missed after start-up"
     diagnostics = read_messages(result.bag, [topics.DIAGNOSTICS.name])[topics.DIAGNOSTICS.name]
-    plant = [s for _, d in diagnostics for s in d.status if s.name == "plant"]
-    assert plant and {v.key for v in plant[-1].values} >= {"missed_deadlines", "clock"}
+    plant = [(stamp, s) for stamp, d in diagnostics for s in d.status if s.name == "plant"]
+    assert plant and {v.key for v in plant[-1][1].values} >= {"missed_deadlines", "clock"}
+    # a status each second of sim time (missed deadlines as they happen), and the final one
+    assert {stamp for stamp, _ in plant} >= {1_000_000_000, 2_000_000_000, 3_000_000_000, 4_000_000_000}
 
 
 def test_a_bad_parameter_stops_the_node_with_one_line_naming_the_key() -> None:

@@ -26,7 +26,15 @@ from std_msgs.msg import UInt64
 
 from edtsc_common import topics
 from edtsc_common.cdr import CLOCK_STRUCT, ENCAPSULATION, FastDeserializer, FastSerializer
-from edtsc_common.ros_node import LATCHED_QOS, STEP_QOS, BackgroundPublisher, StepNode, message_class, run_node
+from edtsc_common.ros_node import (
+    DIAGNOSTIC_PERIOD_STEPS,
+    LATCHED_QOS,
+    STEP_QOS,
+    BackgroundPublisher,
+    StepNode,
+    message_class,
+    run_node,
+)
 from edtsc_common.ros_params import declare_config_parameters
 from edtsc_common.run import CONTROL_PERIOD, RunParams, step_stamp_ns
 from edtsc_common.signals import MotorVoltage, StepTiming
@@ -153,6 +161,8 @@ class PlantNode(StepNode):
         # recorder-only, so it goes out after the next step's chain inputs, off the lockstep critical path
         self._pending_timing = (timing, step_stamp_ns(step))
         self._sim.step(command)
+        if self._sim.step_index % DIAGNOSTIC_PERIOD_STEPS == 0:  # once a second of sim time: the launcher's progress
+            self.publish_status(step_stamp_ns(self._sim.step_index))
         if self._sim.rejected_commands:
             self.set_status(WARN, f"{self._sim.rejected_commands} non-finite command(s) replaced by 0 V")
 

@@ -260,7 +260,7 @@ def _supervise(processes, logs, *, domain_id, progress, match_timeout, end_timeo
             executor.spin_once(timeout_sec=0.05)
             _check_alive(processes, logs, allow=("plant_node", "recorder_node"))
             now = time.perf_counter()
-            if progress is not None and now - last_report > 0.5:
+            if progress is not None and now - last_report > 0.5 and not done_steps:  # (then: the final figure)
                 progress(sim_time[0], now - run_started)
                 last_report = now
             plant_code = processes["plant_node"].poll()
