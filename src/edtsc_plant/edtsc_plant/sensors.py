@@ -56,7 +56,7 @@ class SensorParams(ParamGroup):
     steering_resolution: float = spec("rad", ge=0.0)
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(slots=True)  # not frozen, like edtsc_common.signals: built every step, frozen costs 2.7x
 class SensorReadings:
     """One step's measurements. ``valid`` is False when a true input was non-finite (its last value held)."""
 
