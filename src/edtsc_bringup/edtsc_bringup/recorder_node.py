@@ -31,7 +31,6 @@ from edtsc_common.ros_node import LATCHED_QOS, STEP_QOS, message_class, run_node
 
 POLL_PERIOD = 0.01  # [s] between two drains of the readers: 2-5 steps of a lockstep run, 2 of a realtime one
 FINAL_DIAGNOSTICS_GRACE = 0.2  # [s] of polling after the last step arrived, for the nodes' final statuses
-PROGRESS_PERIOD = 0.0  # [s] between two /sim/recorded progress messages and completeness checks: every poll
 
 
 class RecorderNode(Node):
@@ -65,7 +64,6 @@ class RecorderNode(Node):
         required = self.declare_parameter("required_topics", ["all"]).value
         self._required = (list(topics.CONTRACT) if list(required) == ["all"]
                           else [topics.BY_NAME[name] for name in required])
-        self._next_check = 0.0
         self._complete_at: float | None = None
 
     def _writer_for(self, name: str):
@@ -85,7 +83,7 @@ class RecorderNode(Node):
 
     def poll(self) -> None:
         """One turn of the node's loop (run_node calls it instead of spinning an executor): take every message
-        the readers hold, check completeness now and then, then sleep until the next poll."""
+        the readers hold, report the progress (/sim/recorded) and check completeness, sleep until the next poll."""
         started = time.monotonic()
         for subscription, callback in self._readers:
             handle = subscription.handle
@@ -94,10 +92,7 @@ class RecorderNode(Node):
                 msg_type, raw = subscription.msg_type, subscription.raw
                 while (taken := take(msg_type, raw)) is not None:
                     callback(taken[0])
-        now = time.monotonic()
-        if now >= self._next_check:
-            self._next_check = now + PROGRESS_PERIOD
-            self._check_complete()
+        self._check_complete()
         time.sleep(max(0.0, POLL_PERIOD - (time.monotonic() - started)))
 
     def _on_done(self, msg: UInt64) -> None:
