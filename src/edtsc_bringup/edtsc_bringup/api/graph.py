@@ -308,7 +308,10 @@ CRITICAL_PATH = ("plant_node", "lateral_estimator_node", "yaw_controller_node", 
 
 
 def _cpu_set(executable: str) -> set[int] | None:
-    available = sorted(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else []
+    try:
+        available = sorted(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        return None
     if len(available) < 2:
         return None
     half = len(available) // 2
@@ -321,12 +324,16 @@ def _child_setup(executable: str, *, batch: bool) -> Callable[[], None]:
 
     def setup() -> None:
         _die_with_parent()
-        if batch and hasattr(os, "SCHED_BATCH"):
-            os.sched_setscheduler(0, os.SCHED_BATCH, os.sched_param(0))
-        if executable == "recorder_node":
-            os.nice(RECORDER_NICENESS)
-        if batch and cpus is not None:
-            os.sched_setaffinity(0, cpus)
+        # scheduling is a speed hint only: a container or OS that refuses one runs the node without it
+        with contextlib.suppress(AttributeError, OSError):
+            if batch:
+                os.sched_setscheduler(0, os.SCHED_BATCH, os.sched_param(0))
+        with contextlib.suppress(OSError):
+            if executable == "recorder_node":
+                os.nice(RECORDER_NICENESS)
+        with contextlib.suppress(AttributeError, OSError):
+            if batch and cpus is not None:
+                os.sched_setaffinity(0, cpus)
 
     return setup
 
