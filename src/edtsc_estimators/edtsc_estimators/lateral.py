@@ -95,6 +95,10 @@ from edtsc_estimators.params import LateralEstimatorParams
 from edtsc_estimators.slip_estimator import slip_ratio
 from edtsc_estimators.speed import vehicle_speed_from_wheels
 
+import os
+_STEADY = float(os.environ.get("X_STEADY", "1e9"))
+_SETTLE = int(os.environ.get("X_SETTLE", "120"))
+_USE2 = os.environ.get("X_USE2", "0") == "1"
 Matrix2 = tuple[tuple[float, float], tuple[float, float]]
 
 
@@ -403,6 +407,7 @@ class LateralEstimator:
         # transients (which do not satisfy the regression) have decayed to 5 %.
         self._settle_steps = math.ceil(3.0 / min(cutoff, -p.observer_pole_slip) / dt)
         self._steps_since_start = 0
+        self._steps_since_nonlinear = 0
         self._steering_history: deque[float] = deque()
         self._offset_gain = 1.0 - math.exp(-dt / p.offset_time_constant)
         self._offset_dwell_steps = math.ceil(p.offset_time_constant / dt)
@@ -525,7 +530,7 @@ class LateralEstimator:
     def _friction_step(
         self, excited: bool, beta: float, delta: float, yaw_rate: float, v: float, speed: float, ay_f: float,
         force_f: float, force_r: float, load_f: float, load_r: float, wheels: WheelSpeeds, half_track_yaw: float,
-        relax: float, beyond_linear: bool,
+        relax: float, beyond_linear: bool, gamma_dot_f: float,
     ) -> None:
         """The road-friction EKF (friction.py) and its hand-over with the RLS (beyond the paper).
 
@@ -568,6 +573,9 @@ class LateralEstimator:
                    load_rr if load_rr > 0.0 else 0.0, kappa_left, kappa_right)
         self.friction_authority = authority = beyond_linear and ekf.p_mm <= self._authority_variance
         if authority:
+            self._secant_front = ekf.secant_front
+            self._secant_rear = ekf.secant_rear
+        if authority and abs(gamma_dot_f) < _STEADY:
             rls = self.rls
             mu = ekf.mu
             c_min, c_max = p.stiffness_min, p.stiffness_max
@@ -575,8 +583,6 @@ class LateralEstimator:
             rear = mu * self._linear_rear_per_mu
             rls.front = c_min if front < c_min else (c_max if front > c_max else front)
             rls.rear = c_min if rear < c_min else (c_max if rear > c_max else rear)
-            self._secant_front = ekf.secant_front
-            self._secant_rear = ekf.secant_rear
 
     def step(
         self, imu: ImuReading, driver: DriverInput, wheels: WheelSpeeds, feedback: MotorFeedback
@@ -650,8 +656,13 @@ class LateralEstimator:
         high = 2.0 * p.linear_slip_angle
         half_track_yaw = 0.5 * p.track_width * yaw_rate
         excited = self._steps_since_start > self._settle_steps and abs(ay_f) >= p.excitation_lateral_acceleration
+        beyond_linear = abs(force_f) > high * stiffness_f or abs(force_r) > high * stiffness_r
+        if beyond_linear:
+            self._steps_since_nonlinear = 0
+        else:
+            self._steps_since_nonlinear += 1
         updated = False
-        if excited and abs(gamma_dot_f) >= p.excitation_yaw_acceleration:
+        if excited and abs(gamma_dot_f) >= p.excitation_yaw_acceleration and (self._steps_since_nonlinear > _SETTLE or not _USE2):
             low = 2.0 * p.excitation_slip_angle
             # information: the regressor is large enough; linear region: the slip angle the force needs at the
             # current stiffness, |Y|/(2 C), is small (self-correcting: an underestimated C narrows the gate to the
@@ -677,7 +688,7 @@ class LateralEstimator:
 
         self._friction_step(  # beyond the paper (friction.py); the front force in the wheel frame
             excited, beta, delta, yaw_rate, v, speed, ay_f, force_f / cos_delta, force_r, load_f, load_r, wheels,
-            half_track_yaw, relax, abs(force_f) > high * stiffness_f or abs(force_r) > high * stiffness_r,
+            half_track_yaw, relax, beyond_linear, gamma_dot_f,
         )
 
         estimate = LateralEstimate(

@@ -49,6 +49,7 @@ STEP0_RESEND_PERIOD = 1.0  # [s] wall clock
 # periodic heartbeat to be repaired, a 2.5 s stall of the run (measured). 30 steps are 390 messages.
 RECORDER_MAX_LAG = 30
 RECORDER_TIMEOUT = 30.0  # [s] wall clock without recorder progress while held: the recorder is gone
+RECORDER_FINAL_WAIT = 2.0  # [s] at the end, for the recorder to report every step before the plant ends anyway
 OUTPUTS = (topics.DRIVER, topics.WHEELS, topics.MOTOR_FEEDBACK, topics.GROUND_TRUTH, topics.STEP_TIMING)
 
 
@@ -62,6 +63,7 @@ class PlantNode(StepNode):
         self._recorder_flow_control = self.declare_parameter("run.recorder_flow_control", False).value
         self._recorded = 0
         self._recorder_holds = 0  # times the plant waited for the recorder (diagnostics)
+        self._finishing_since: float | None = None  # wall clock of the end of a run that awaits the recorder
         self._held_seconds = 0.0  # [s] wall clock spent waiting for it
         self._held_since: float | None = None
         self._run = RunParams.from_values(values, prefix="run")
@@ -113,16 +115,36 @@ class PlantNode(StepNode):
         self._running = True
         self._publish_outputs()  # step 0; realtime then steps on the timer, lockstep on each command
 
-    def _finish(self) -> None:
+    def _finish(self, *, await_recorder: bool = False) -> None:
+        """End of the run: the last messages out, the final status, /sim/done; the process ends once the samples
+        are delivered. With ``await_recorder`` (the normal end of a flow-controlled lockstep run) that is when
+        the recorder's progress says it holds every step (or after RECORDER_FINAL_WAIT); otherwise each
+        publisher waits for its readers' acknowledgements, about one heartbeat round (0.2 s) each."""
         self._running = False
         self._publish_pending_timing()
         self._background.flush()  # every step's messages are out before /sim/done says how many there are
         self.publish_status(step_stamp_ns(self._sim.step_index))  # before /sim/done: the recorder closes after it
         self._done_pub.publish(UInt64(data=self._sim.step_index))
-        for publisher in self.publishers:  # reliable delivery of the last samples before the process ends
-            publisher.wait_for_all_acked(Duration(seconds=2.0))
+        if await_recorder:
+            self._finishing_since = time.monotonic()  # completed by _on_recorded, or by _on_watchdog's time-out
+            self._end_if_recorded()
+            return
+        self._end()
+
+    def _end(self, *, acknowledged: bool = False) -> None:
+        if not acknowledged:
+            for publisher in self.publishers:  # reliable delivery of the last samples before the process ends
+                publisher.wait_for_all_acked(Duration(seconds=2.0))
         if not self.done.done():
             self.done.set_result(self._sim.step_index)
+
+    def _end_if_recorded(self) -> None:
+        if self._finishing_since is None:
+            return
+        if self._recorded >= self._sim.step_index:
+            self._end(acknowledged=True)  # the recorder holds every step: nothing left in flight that matters
+        elif time.monotonic() - self._finishing_since > RECORDER_FINAL_WAIT:
+            self._end()
 
     def _ended(self) -> bool:
         return self._sim.finished or (self._max_steps is not None and self._sim.step_index >= self._max_steps)
@@ -179,7 +201,7 @@ class PlantNode(StepNode):
             return  # not the command of the step being waited for (a late duplicate)
         self._apply(command, self._sim.step_index, time.monotonic() - self._published_at, False)
         if self._ended():
-            self._finish()
+            self._finish(await_recorder=self._recorder_flow_control)
         elif self._recorder_flow_control and self._sim.step_index - self._recorded > RECORDER_MAX_LAG:
             self._held_since = time.monotonic()  # resumed by _on_recorded
             self._recorder_holds += 1
@@ -188,12 +210,16 @@ class PlantNode(StepNode):
 
     def _on_recorded(self, msg: UInt64) -> None:
         self._recorded = max(self._recorded, int(msg.data))
+        self._end_if_recorded()
         if self._held_since is not None and self._sim.step_index - self._recorded <= RECORDER_MAX_LAG // 2:
             self._held_seconds += time.monotonic() - self._held_since
             self._held_since = None
             self._publish_outputs()
 
     def _on_watchdog(self) -> None:
+        if self._finishing_since is not None:
+            self._end_if_recorded()
+            return
         if self._held_since is not None:
             if time.monotonic() - self._held_since > RECORDER_TIMEOUT:
                 message = f"the recorder stopped at step {self._recorded} (no progress for {RECORDER_TIMEOUT:g} s)"
