@@ -41,6 +41,7 @@ LATCHED_QOS = QoSProfile(
 MAX_PENDING_STAMPS = 200  # 1 s of steps; older incomplete stamps are dropped and counted
 DIAGNOSTIC_PERIOD_STEPS = 200  # a status every 1 s of sim time, and at once when the status changes
 
+
 class BackgroundPublisher:
     """Publishes messages nobody in the control loop waits for (the plant's /clock, ground truth and step timing:
     recorder-only) from a thread of lower priority, so they never hold up the loop's own messages.
@@ -60,10 +61,11 @@ class BackgroundPublisher:
     def publish(self, publisher: Any, data: bytes) -> None:
         self._queue.put((publisher, data))
 
-    def flush(self) -> None:
+    def flush(self, timeout: float = 10.0) -> bool:
+        """Wait until everything queued so far is published; False if that took longer than ``timeout`` [s]."""
         done = threading.Event()
         self._queue.put((None, done))
-        done.wait()
+        return done.wait(timeout)
 
     def _run(self) -> None:
         with contextlib.suppress(AttributeError, OSError):  # Linux: a thread's own nice value, by its thread id
@@ -73,8 +75,11 @@ class BackgroundPublisher:
             publisher, data = get()
             if publisher is None:
                 data.set()
-            else:
+                continue
+            try:
                 publisher.publish(data)
+            except Exception as exc:  # a publisher destroyed at shutdown: drop the message, keep the thread
+                print(f"background publisher: message dropped ({exc.__class__.__name__}: {exc})", file=sys.stderr)
 
 
 class StepNode(Node):
