@@ -90,6 +90,22 @@ def test_track_launch_from_rest_meets_the_traction_targets():
 
 
 @pytest.mark.long
+def test_skidpad_stiffnesses_within_ten_percent_from_two_seconds_into_the_circle_through_the_exit():
+    """Two laps at 0.71 g on R 9.125 m, beyond the linear tyre region (the friction path has authority), then the
+    exit: a_y falls from 7.3 m/s^2 to 0 within 0.15 s, overshoots back to 2.5 m/s^2 and decays. Every cornering
+    sample from 2 s after the turn-in, the exit included, has both stiffnesses within 10 %: the friction path
+    writes its mu into the RLS only in quasi-steady cornering (in the fast unwind its static tyre curve reads the
+    filtered forces as low friction: 12 % low before that gate), and the RLS waits for the observer to settle after
+    it last ran on the friction path's secant stiffnesses (the body-slip error that model left, 0.1 deg 0.3 s into
+    the exit, drove the front stiffness 17 % low). Measured: 5.1 % front, 5.0 % rear."""
+    run = run_open_loop("skidpad")
+    assert run.valid.all()
+    errors = stiffness_errors_while_cornering(run)
+    assert len(errors) > 2000  # two laps of the circle
+    assert np.abs(errors).max() < 0.10
+
+
+@pytest.mark.long
 @pytest.mark.parametrize("scenario", ["skidpad", "mu_jump", "sine_dwell"])
 def test_steady_and_limit_cornering_keep_the_slip_error_small(scenario):
     """In steady cornering one rear wheel's slip hardly varies, so its correlation says little; the RMS error

@@ -66,19 +66,28 @@ Beyond the paper (each tuned on the plant's scenarios; the figures are in config
   to [variance_min, variance_max] (never blows up, never freezes); theta projected onto [stiffness_min,
   stiffness_max].
 - Excitation gate, per step: none while the filters and the observer settle after a start, below ``min_speed``,
-  below ``excitation_lateral_acceleration`` (no information on a straight), or below
+  below ``excitation_lateral_acceleration`` (no information on a straight), below
   ``excitation_yaw_acceleration`` (in steady cornering only the understeer gradient is identifiable, and model error
-  would drift the estimates along the unobservable direction). Per axle: the regressor's slip angle |xi|/(2 n) within
+  would drift the estimates along the unobservable direction), or within one settling time after the observer
+  last ran on the friction path's secant stiffnesses (below): that linear model of saturated tyres stops fitting
+  as the car unwinds from the limit, and the body-slip error it leaves decays with lambda_1 only; the regressor
+  would read it as a stiffness error. Per axle: the regressor's slip angle |xi|/(2 n) within
   [excitation_slip_angle, linear_slip_angle], the slip angle the force needs at the current stiffness,
   |Y|/(2 C), at most linear_slip_angle (the linear tyre region, where the secant stiffness is still C), and for the
   driven rear axle a slip ratio of at most linear_slip_ratio (combined slip lowers the lateral stiffness).
 - Road friction beyond the linear region (friction.py): an EKF over [beta_m, mu] fits the two axle forces with the
   estimator's nominal magic-formula shape scaled by a common road friction mu, F_axle = mu Fz f(alpha, kappa), which is
   identifiable in steady cornering too. When its mu is certain (sqrt(P_mu) <= friction_authority_std) and an axle is
-  beyond the RLS's linear region (|F[Y]| > 2 C linear_slip_angle), it has authority: theta is set to the linearised
-  mu B C Fz_static / 2 per tyre (so the output is mu B C Fz / 2 and the RLS resumes from it in the linear region), and
-  the observer's next step uses the secant stiffnesses mu Phi / (2 tan alpha) of the operating point, the stiffness
-  that reproduces the saturating axle force in its linear model. Elsewhere the paper's RLS and observer run unchanged.
+  beyond the RLS's linear region (|F[Y]| > 2 C linear_slip_angle), it has authority: the observer's next step uses
+  the secant stiffnesses mu Phi / (2 tan alpha) of the operating point, the stiffness that reproduces the saturating
+  axle force in its linear model, and, in quasi-steady operation (|F[dgamma/dt]| < friction_steady_yaw_acceleration),
+  theta is set to the linearised mu B C Fz_static / 2 per tyre (so the output is mu B C Fz / 2 and the RLS resumes
+  from it in the linear region). Quasi-steady only, because the EKF's measurement model is the static tyre curve of
+  the filtered slip angles, mu Phi(F[alpha]), against the filtered force F[Fy(alpha)]: F(s) and the concave tyre
+  curve commute only while alpha changes slowly against F(s) and the relaxation lag, and in a fast unwind from the
+  limit F[Fy(alpha)] < Fy(F[alpha]) reads as low friction (skidpad exit: mu 0.96 -> 0.88 within 60 ms at
+  |F[dgamma/dt]| up to 3 rad/s^2; written into theta, 12 % low stiffnesses). Elsewhere the paper's RLS and observer
+  run unchanged.
 - Sensor offsets: the gyro and lateral accelerometer offsets are learnt while driving straight (the observer's
   kinematic path integrates a_y/v - gamma); the steering command is delayed by the control step it waits for.
 """
@@ -95,10 +104,6 @@ from edtsc_estimators.params import LateralEstimatorParams
 from edtsc_estimators.slip_estimator import slip_ratio
 from edtsc_estimators.speed import vehicle_speed_from_wheels
 
-import os
-_STEADY = float(os.environ.get("X_STEADY", "1e9"))
-_SETTLE = int(os.environ.get("X_SETTLE", "120"))
-_USE2 = os.environ.get("X_USE2", "0") == "1"
 Matrix2 = tuple[tuple[float, float], tuple[float, float]]
 
 
@@ -404,10 +409,11 @@ class LateralEstimator:
         self._linear_rear_per_mu = 0.5 * self.tyre_rear.cornering_coefficient * self._static_load_rear
         # Settling gate: after a (re)start of the filters and the observer (first step, after v < min_speed) the RLS
         # waits 3 time constants of the slower of F(s) and the observer's body-slip pole, until their start-up
-        # transients (which do not satisfy the regression) have decayed to 5 %.
+        # transients (which do not satisfy the regression) have decayed to 5 %. The same wait follows the last step
+        # of the observer on the friction path's secant stiffnesses, whose model error decays the same way (step()).
         self._settle_steps = math.ceil(3.0 / min(cutoff, -p.observer_pole_slip) / dt)
         self._steps_since_start = 0
-        self._steps_since_nonlinear = 0
+        self._steps_since_secant_model = 0  # observer steps since it last ran on the secant stiffnesses
         self._steering_history: deque[float] = deque()
         self._offset_gain = 1.0 - math.exp(-dt / p.offset_time_constant)
         self._offset_dwell_steps = math.ceil(p.offset_time_constant / dt)
@@ -431,6 +437,7 @@ class LateralEstimator:
         self.friction_authority = False
         self._secant_front = self._secant_rear = 0.0
         self._steps_since_start = 0
+        self._steps_since_secant_model = 0
         self._xi_front_relaxed = self._xi_rear_relaxed = 0.0
         self._steering_history.clear()
         self._straight_steps = 0
@@ -541,9 +548,12 @@ class LateralEstimator:
 
         Hand-over: the friction path has authority when its mu is certain (sqrt(P_mu) <= friction_authority_std)
         and an axle is beyond the RLS's linear region (|F[Y_axle]| > 2 C linear_slip_angle, the RLS gate's own
-        criterion). Then the RLS states are set to the linearised stiffness mu B C Fz / 2 at static load (the
-        output, theta times the load factor, is then the friction path's figure, and the RLS resumes from it when
-        the car is back in the linear region), and the observer's next step uses the secant stiffnesses.
+        criterion). Then the observer's next step uses the secant stiffnesses, and, while the yaw motion is
+        quasi-steady (|F[dgamma/dt]| < friction_steady_yaw_acceleration, where the static tyre curve of the
+        filtered slip angles matches the filtered forces; module docstring), the RLS states are set to the
+        linearised stiffness mu B C Fz / 2 at static load (the output, theta times the load factor, is then the
+        friction path's figure, and the RLS resumes from it when the car is back in the linear region). In a fast
+        transient theta keeps the last quasi-steady figure.
         """
         p = self.params
         filters = self._friction_filters
@@ -575,7 +585,7 @@ class LateralEstimator:
         if authority:
             self._secant_front = ekf.secant_front
             self._secant_rear = ekf.secant_rear
-        if authority and abs(gamma_dot_f) < _STEADY:
+        if authority and abs(gamma_dot_f) < p.friction_steady_yaw_acceleration:
             rls = self.rls
             mu = ekf.mu
             c_min, c_max = p.stiffness_min, p.stiffness_max
@@ -623,12 +633,19 @@ class LateralEstimator:
         if moving:
             if self.friction_authority:  # beyond the linear region: the secant stiffnesses of the operating point
                 observer.set_model(front=self._secant_front, rear=self._secant_rear, speed=speed)
+                # A linear model of saturated tyres, at the friction path's lagged operating point: when the car
+                # unwinds from the limit it no longer fits, and the body-slip error it leaves decays with lambda_1
+                # only (skidpad exit: 0.3 deg, still 0.1 deg 0.3 s later, i.e. 15 % of the front slip angle at
+                # 1.5 m/s^2). The RLS, regressing on beta^, waits the settling time of a start (3 time constants of
+                # the slower of lambda_1 and F(s)) after the last step on this model.
+                self._steps_since_secant_model = 0
             else:
                 observer.set_model(front=stiffness_f, rear=stiffness_r, speed=speed)
             observer.predict(steering_angle=delta, yaw_moment=yaw_moment)
             beta, _ = observer.update(yaw_rate=yaw_rate, lateral_acceleration=ay)
             v = speed
             self._steps_since_start += 1
+            self._steps_since_secant_model += 1
         else:
             self._steps_since_start = 0
             observer.set_kinematic(steering_angle=delta, yaw_rate=yaw_rate, wheelbase=wheelbase)
@@ -657,12 +674,11 @@ class LateralEstimator:
         half_track_yaw = 0.5 * p.track_width * yaw_rate
         excited = self._steps_since_start > self._settle_steps and abs(ay_f) >= p.excitation_lateral_acceleration
         beyond_linear = abs(force_f) > high * stiffness_f or abs(force_r) > high * stiffness_r
-        if beyond_linear:
-            self._steps_since_nonlinear = 0
-        else:
-            self._steps_since_nonlinear += 1
         updated = False
-        if excited and abs(gamma_dot_f) >= p.excitation_yaw_acceleration and (self._steps_since_nonlinear > _SETTLE or not _USE2):
+        if (
+            excited and abs(gamma_dot_f) >= p.excitation_yaw_acceleration
+            and self._steps_since_secant_model > self._settle_steps
+        ):
             low = 2.0 * p.excitation_slip_angle
             # information: the regressor is large enough; linear region: the slip angle the force needs at the
             # current stiffness, |Y|/(2 C), is small (self-correcting: an underestimated C narrows the gate to the

@@ -108,6 +108,7 @@ class LateralEstimatorParams(ParamGroup):
     body_slip_random_walk: float = spec("rad/s^0.5", gt=0.0)  # sqrt(q_beta) of the model body slip
     slip_angle_uncertainty: float = spec("rad", ge=0.0)  # per-axle slip-angle error beyond beta (in R)
     friction_authority_std: float = spec("-", gt=0.0)  # sqrt(P_mu) at most this: the friction path is trusted
+    friction_steady_yaw_acceleration: float = spec("rad/s^2", gt=0.0)  # |F[dgamma/dt]| below: mu written to theta
 
     def __post_init__(self) -> None:
         if not self.variance_min < self.variance_max:
