@@ -1,7 +1,7 @@
 """BagRecorder's fast Message-record path writes exactly the file rosbags' own Writer.write would.
 
 The reference bag goes through rosbags' public ``Writer.write`` and its own chunk writer; the other through
-``BagRecorder.write``, ``write_step`` and ``step_writer`` and BagRecorder's chunk writer. Both see the same
+``BagRecorder.write`` and ``step_writer`` and BagRecorder's chunk writer. Both see the same
 messages (varied lengths, several per stamp, enough to fill four 1 MiB chunks); the .mcap files must be equal
 byte for byte and the metadata equal, and an independent reader (the ``mcap`` package) must return every message.
 """
@@ -54,7 +54,8 @@ def bags(tmp_path_factory):
     reference.close(steps=len(messages))
     fast = BagRecorder(root / "fast" / "run")
     for stamp, step in messages[:400]:
-        fast.write_step(stamp, step)
+        for name, raw in step:
+            fast.write(name, raw, stamp)
     write = fast.step_writer(PER_STEP)
     for stamp, step in messages[400:1200]:  # the in-process engine's path, through a chunk boundary
         write(stamp, [raw for _name, raw in step])
@@ -93,9 +94,9 @@ def test_rosbags_reads_back_the_counts(bags):
         assert [stamp for stamp, _ in read[name]] == [stamp for stamp, _ in messages]
 
 
-def test_an_empty_step_changes_nothing(tmp_path):
+def test_a_bag_with_no_message_closes_with_no_time_range(tmp_path):
     bag = BagRecorder(tmp_path / "empty")
-    bag.write_step(5_000_000, ())
+    bag.step_writer(PER_STEP)  # a writer that never writes counts nothing
     assert bag._storage.message_start_time == 2**63 - 1
     assert sum(bag.counts.values()) == 0
-    bag.close(steps=0)
+    assert bag.close(steps=0)

@@ -155,7 +155,7 @@ class BagRecorder:
 
     rosbags' ``Writer.write`` costs about 4 us a message (a list search for the connection, and the record built
     in a fresh BytesIO field by field); at 14 messages per 5 ms step that was a third of the in-process engine's
-    time. :meth:`write` and :meth:`write_step` append the very same Message record to rosbags' pending chunk with
+    time. :meth:`write` and :meth:`step_writer` append the very same Message record to rosbags' pending chunk with
     one struct.pack per message and one write per call, and keep the same bookkeeping (chunk index, time ranges;
     the channel statistics and message counts are counted here and handed over at close),
     so the file is byte for byte what rosbags would write (tests/bringup/test_bagio.py compares the two) while
@@ -184,16 +184,14 @@ class BagRecorder:
             timestamp_ns = cdr_stamp_ns(raw)
         self._append(timestamp_ns, ((topic, raw),))
 
-    def write_step(self, timestamp_ns: int, messages: Iterable[tuple[str, bytes]]) -> None:
-        """Several messages of one stamp (topic, CDR bytes), in order: one call per control step."""
-        self._append(timestamp_ns, messages)
-
     def step_writer(self, topic_names: Sequence[str]) -> Callable[[int, Sequence[bytes]], None]:
-        """``write(stamp, raws)``: the messages of ``topic_names`` (one each, in that order) at one stamp, as
-        :meth:`write_step` writes them, for a caller that records the same topics every step (the in-process
-        engine). Of the Message records only the two times change from step to step, so each record is a
-        constant prefix (opcode, length, channel, sequence), the step's packed times and the data; a step whose
-        sizes differ from the last one's, or that would cross the chunk limit, goes through :meth:`write_step`.
+        """``write(stamp, raws)``: the messages of ``topic_names`` (one each, in that order) at one stamp, for a
+        caller that records the same topics every step (the in-process engine).
+
+        Of the Message records only the two times change from step to step, so each record is a constant prefix
+        (opcode, length, channel, sequence), the step's packed times and the data. A step whose sizes differ from
+        the last one's is planned afresh; one that would cross the chunk limit is written record by record, as
+        :meth:`write` does.
         """
         names = tuple(topic_names)
         cids = [self._ids[name] for name in names]
@@ -247,8 +245,7 @@ class BagRecorder:
     @property
     def counts(self) -> dict[str, int]:
         """Topic -> messages written so far."""
-        return {name: self._written[cid] for name, cid in self._ids.items()} if not self._step_writers else {
-            name: count for name, count in zip(self._ids, self._channel_counts(), strict=True)}
+        return dict(zip(self._ids, self._channel_counts(), strict=True))
 
     def _channel_counts(self) -> list[int]:
         """Messages per channel, in ``self._ids`` order: the per-message counts plus the step writers' steps."""
