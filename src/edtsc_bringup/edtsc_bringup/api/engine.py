@@ -23,6 +23,11 @@ from edtsc_common.config import Config
 from edtsc_common.run import CONTROL_PERIOD, step_stamp_ns
 from edtsc_common.signals import StepTiming
 
+# what one step records, in the order a lockstep ROS step publishes it (docs/ARCHITECTURE.md data flow)
+RECORD_ORDER = (topics.CLOCK, topics.IMU, topics.WHEELS, topics.MOTOR_FEEDBACK, topics.DRIVER, topics.GROUND_TRUTH,
+                topics.TRACTION, topics.LATERAL, topics.YAW, topics.SLIP, topics.VOLTAGE, topics.FIS,
+                topics.STEP_TIMING)
+
 
 def run_inprocess(config: Config, *, out: Path, progress: Callable[[float, float], None] | None = None) -> RunResult:
     """Run the closed loop to the scenario's end (or run.duration) and record every contract topic to ``out``."""
@@ -31,22 +36,14 @@ def run_inprocess(config: Config, *, out: Path, progress: Callable[[float, float
     loop = build_closed_loop(values)
     plant = loop.plant
     max_steps = round(loop.run.duration / CONTROL_PERIOD) if loop.run.duration > 0 else None
-    # one serialiser per topic (ground truth in the world frame), bound to locals for the loop below
-    pack = {t.name: FastSerializer(t, frame_id="map" if t is topics.GROUND_TRUTH else "base_link").serialize
-            for t in topics.CONTRACT if t.signal is not None}
-    T = topics
-    pack_imu, pack_wheels, pack_feedback, pack_driver, pack_truth = (
-        pack[T.IMU.name], pack[T.WHEELS.name], pack[T.MOTOR_FEEDBACK.name], pack[T.DRIVER.name],
-        pack[T.GROUND_TRUTH.name])
-    pack_traction, pack_lateral, pack_yaw, pack_slip, pack_voltage, pack_fis, pack_timing = (
-        pack[T.TRACTION.name], pack[T.LATERAL.name], pack[T.YAW.name], pack[T.SLIP.name], pack[T.VOLTAGE.name],
-        pack[T.FIS.name], pack[T.STEP_TIMING.name])
-    clock = CLOCK_STRUCT.pack
     bag = BagRecorder(out, custom=run_custom_data(config, "inprocess"))
-    # the order a lockstep ROS step publishes them (docs/ARCHITECTURE.md data flow)
-    write_step = bag.step_writer([t.name for t in (
-        T.CLOCK, T.IMU, T.WHEELS, T.MOTOR_FEEDBACK, T.DRIVER, T.GROUND_TRUTH, T.TRACTION, T.LATERAL, T.YAW, T.SLIP,
-        T.VOLTAGE, T.FIS, T.STEP_TIMING)])
+    write_step = bag.step_writer([t.name for t in RECORD_ORDER])
+    clock = CLOCK_STRUCT.pack
+    # one serialiser per topic after /clock (ground truth in the world frame), bound to locals for the loop below
+    (pack_imu, pack_wheels, pack_feedback, pack_driver, pack_truth, pack_traction, pack_lateral, pack_yaw, pack_slip,
+     pack_voltage, pack_fis, pack_timing) = (
+        FastSerializer(t, frame_id="map" if t is topics.GROUND_TRUTH else "base_link").serialize
+        for t in RECORD_ORDER[1:])
     torque_observer, lateral_estimator = loop.torque_observer.step, loop.lateral_estimator.step
     yaw_controller, slip_controller, integrator = (loop.yaw_controller.step, loop.slip_controller.step,
                                                    loop.integrator.step)
