@@ -94,13 +94,22 @@ class StepNode(Node):
         self._steps = 0
         self._status: tuple[int, str] = (0, "ok")
         self.malformed_messages = 0
-        # (publisher, serialiser): outputs go out as CDR bytes packed straight from the dataclass
-        self._step_publishers = {
-            t.name: (self.create_publisher(message_class(t.msgtype), t.name, STEP_QOS), FastSerializer(t).serialize)
-            for t in outputs
-        }
+        self._inputs = tuple(inputs)
+        self._outputs = tuple(outputs)
+        self._step_publishers: dict[str, tuple[Any, Callable[[int, Any], bytes]]] = {}
         self._diagnostics = self.create_publisher(DiagnosticArray, DIAGNOSTICS.name, 10)
-        for name, topic in inputs:
+
+    def open_endpoints(self) -> None:
+        """Create the step publishers and the input subscriptions: the last call of a subclass's ``__init__``,
+        after its core is warmed up. The launcher releases the plant once every endpoint is matched, so a node
+        whose endpoints exist is ready to keep pace (announced before a first-time numba compilation, a node in a
+        realtime run missed its first seconds while the plant already ran)."""
+        # (publisher, serialiser): outputs go out as CDR bytes packed straight from the dataclass
+        self._step_publishers.update({
+            t.name: (self.create_publisher(message_class(t.msgtype), t.name, STEP_QOS), FastSerializer(t).serialize)
+            for t in self._outputs
+        })
+        for name, topic in self._inputs:
             self.create_subscription(
                 message_class(topic.msgtype), topic.name, self._make_callback(name, FastDeserializer(topic)),
                 STEP_QOS, raw=True,

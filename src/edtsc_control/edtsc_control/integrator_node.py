@@ -32,6 +32,7 @@ class IntegratorNode(StepNode):
             W.WARM_UP_DRIVER, W.WARM_UP_YAW, W.WARM_UP_SLIP, W.WARM_UP_TRACTION
         )
         self._core = make_voltage_integrator(values)
+        self.open_endpoints()
 
     def compute(self, inputs: dict) -> list:
         command, fis = self._core.step(inputs["driver"], inputs["yaw"], inputs["slip"], inputs["traction"])

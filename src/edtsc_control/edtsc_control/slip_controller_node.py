@@ -27,6 +27,7 @@ class SlipControllerNode(StepNode):
             W.WARM_UP_TRACTION, W.WARM_UP_DRIVER
         )
         self._core = make_slip_controller(values)
+        self.open_endpoints()
 
     def compute(self, inputs: dict) -> list:
         return [(topics.SLIP.name, self._core.step(inputs["traction"], inputs["driver"]))]

@@ -28,6 +28,7 @@ class YawControllerNode(StepNode):
             W.WARM_UP_IMU, W.WARM_UP_DRIVER, W.WARM_UP_WHEELS, W.WARM_UP_LATERAL
         )
         self._core = make_yaw_controller(values)
+        self.open_endpoints()
 
     def compute(self, inputs: dict) -> list:
         control = self._core.step(inputs["imu"], inputs["driver"], inputs["wheels"], inputs["lateral"])

@@ -31,6 +31,7 @@ class LateralEstimatorNode(StepNode):
             W.WARM_UP_IMU, W.WARM_UP_DRIVER, W.WARM_UP_WHEELS, W.WARM_UP_FEEDBACK
         )
         self._core = make_lateral_estimator(values)
+        self.open_endpoints()
 
     def compute(self, inputs: dict) -> list:
         estimate = self._core.step(inputs["imu"], inputs["driver"], inputs["wheels"], inputs["feedback"])

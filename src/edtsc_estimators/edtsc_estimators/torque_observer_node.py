@@ -29,6 +29,7 @@ class TorqueObserverNode(StepNode):
             W.WARM_UP_FEEDBACK, W.WARM_UP_WHEELS, W.WARM_UP_IMU
         )
         self._core = make_torque_observer(values)
+        self.open_endpoints()
 
     def compute(self, inputs: dict) -> list:
         estimate = self._core.step(inputs["feedback"], inputs["wheels"], inputs["imu"])

@@ -76,6 +76,7 @@ class PlantNode(StepNode):
         warm_up.ground_truth()
         warm_up.step(MotorVoltage(0.0, 0.0))
         self._sim = PlantSimulator(params, seed=self._run.seed)
+        self.open_endpoints()
         self._max_steps = round(self._run.duration / CONTROL_PERIOD) if self._run.duration > 0 else None
         self.done = Future()
         self.exit_code = 0
