@@ -376,7 +376,6 @@ class LateralEstimator:
         self._transfer_per_accel = p.vehicle_mass * p.cg_height / self.wheelbase  # [kg]: load moved per m/s^2
         self._drag_transfer_per_speed2 = 0.5 * p.air_density * p.drag_area * p.cg_height / self.wheelbase  # [kg/m]
         self.load_factor_front = self.load_factor_rear = 1.0
-        self._xi_front_relaxed = self._xi_rear_relaxed = 0.0
         # friction EKF (friction.py, beyond the paper): the axle slip angles at beta = 0 and the rear slip ratios
         # through the same F(s) as the forces: delta - l_f gamma / v, l_r gamma / v, kappa_RL, kappa_RR
         self._friction_filters = tuple(FirstOrderLowPass(cutoff=cutoff, dt=dt) for _ in range(4))
@@ -400,9 +399,6 @@ class LateralEstimator:
         # shared in proportion to the static loads, a neutral roll-stiffness distribution)
         self._rear_lateral_transfer_per_accel = p.vehicle_mass * p.cg_height / p.track_width * p.cg_to_front_axle / (
             p.cg_to_front_axle + p.cg_to_rear_axle)
-        self._slip_front_relaxed = self._slip_rear_relaxed = 0.0
-        self.friction_authority = False
-        self._secant_front = self._secant_rear = 0.0
         self._authority_variance = p.friction_authority_std * p.friction_authority_std
         # linearised per-tyre stiffness at static load per unit of mu: B C Fz_static / 2 (the RLS's theta)
         self._linear_front_per_mu = 0.5 * self.tyre_front.cornering_coefficient * self._static_load_front
@@ -412,20 +408,13 @@ class LateralEstimator:
         # transients (which do not satisfy the regression) have decayed to 5 %. The same wait follows the last step
         # of the observer on the friction path's secant stiffnesses, whose model error decays the same way (step()).
         self._settle_steps = math.ceil(3.0 / min(cutoff, -p.observer_pole_slip) / dt)
-        self._steps_since_start = 0
-        self._steps_since_secant_model = 0  # observer steps since it last ran on the secant stiffnesses
-        self._steering_history: deque[float] = deque()
         self._offset_gain = 1.0 - math.exp(-dt / p.offset_time_constant)
         self._offset_dwell_steps = math.ceil(p.offset_time_constant / dt)
-        self._straight_steps = 0
-        self._straight_window: deque[tuple[float, float]] = deque()
-        self.yaw_rate_offset = 0.0
-        self.lateral_acceleration_offset = 0.0
-        self.yaw_moment = 0.0
-        self.speed = 0.0
-        self._last: LateralEstimate | None = None
+        self._steering_history: deque[float] = deque()
+        self.reset()
 
     def reset(self) -> None:
+        """Back to the state of a new estimator (the run state lives here only)."""
         self.rls.reset()
         self.observer.reset()
         for f in self._filters:
@@ -433,12 +422,12 @@ class LateralEstimator:
         for f in self._friction_filters:
             f.reset()
         self.friction.reset()
-        self._slip_front_relaxed = self._slip_rear_relaxed = 0.0
+        self._slip_front_relaxed = self._slip_rear_relaxed = 0.0  # friction path's relaxed slip angles [rad]
         self.friction_authority = False
-        self._secant_front = self._secant_rear = 0.0
+        self._secant_front = self._secant_rear = 0.0  # [N/rad]
         self._steps_since_start = 0
-        self._steps_since_secant_model = 0
-        self._xi_front_relaxed = self._xi_rear_relaxed = 0.0
+        self._steps_since_secant_model = 0  # observer steps since it last ran on the secant stiffnesses
+        self._xi_front_relaxed = self._xi_rear_relaxed = 0.0  # eq. 30 regressors through the relaxation lag
         self._steering_history.clear()
         self._straight_steps = 0
         self._straight_window: deque[tuple[float, float]] = deque()
@@ -446,7 +435,7 @@ class LateralEstimator:
         self.lateral_acceleration_offset = 0.0
         self.yaw_moment = 0.0
         self.speed = 0.0
-        self._last = None
+        self._last: LateralEstimate | None = None
 
     def _relaxation_gain(self, speed: float) -> float:
         """1 - exp(-dt v / sigma): one step of the first-order relaxation lag sigma / v of the tyre forces."""
