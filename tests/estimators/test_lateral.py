@@ -410,20 +410,14 @@ def test_reset_and_determinism(lateral_params, slalom_run):
         assert a.step(*_readings(s, 20.0)) == fresh.step(*_readings(s, 20.0))
 
 
-def test_inconsistent_bounds_are_one_line_errors_naming_the_key(estimator_entries):
+@pytest.mark.parametrize(("key", "value", "message"), [
+    ("variance_min", Entry(2e8, "(N/rad)^2", "test"), r"variance_min: must be < variance_max$"),
+    ("friction_min", Entry(1.5, "-", "test"), r"friction_min: must be < friction_max$"),
+    ("tyre_rear_lateral_shape", Entry(2.0, "-", "test"), r"tyre_rear_lateral_shape: must be < 2\.0"),
+    ("observer_pole_slip", Entry(1.0, "1/s", "test"), r"observer_pole_slip: must be < 0"),
+])
+def test_inconsistent_bounds_are_one_line_errors_naming_the_key(estimator_entries, key, value, message):
     entries = dict(estimator_entries)
-    entries["lateral_estimator.variance_min"] = Entry(2e8, "(N/rad)^2", "test")
-    with pytest.raises(ParameterError, match=r"^lateral_estimator\.variance_min: must be < variance_max$"):
-        LateralEstimatorParams.from_values(entries, prefix="lateral_estimator")
-    entries = dict(estimator_entries)
-    entries["lateral_estimator.friction_min"] = Entry(1.5, "-", "test")
-    with pytest.raises(ParameterError, match=r"^lateral_estimator\.friction_min: must be < friction_max$"):
-        LateralEstimatorParams.from_values(entries, prefix="lateral_estimator")
-    entries = dict(estimator_entries)
-    entries["lateral_estimator.tyre_rear_lateral_shape"] = Entry(2.0, "-", "test")
-    with pytest.raises(ParameterError, match=r"^lateral_estimator\.tyre_rear_lateral_shape: must be < 2\.0"):
-        LateralEstimatorParams.from_values(entries, prefix="lateral_estimator")
-    entries = dict(estimator_entries)
-    entries["lateral_estimator.observer_pole_slip"] = Entry(1.0, "1/s", "test")
-    with pytest.raises(ParameterError, match=r"^lateral_estimator\.observer_pole_slip: must be < 0"):
+    entries[f"lateral_estimator.{key}"] = value
+    with pytest.raises(ParameterError, match=rf"^lateral_estimator\.{message}"):
         LateralEstimatorParams.from_values(entries, prefix="lateral_estimator")
