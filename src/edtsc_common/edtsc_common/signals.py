@@ -74,6 +74,10 @@ class LateralEstimate:
     cornering_stiffness_rear_variance: float
     rls_updated: bool = False
     valid: bool = True
+    # beyond the paper: the road-friction EKF of the lateral estimator (edtsc_estimators/friction.py); after the
+    # two flags so that positional construction of the paper's fields stays as it was
+    road_friction: float = 1.0  # [-] mu, 1 = the dry road the tyre data describe
+    road_friction_variance: float = 0.09  # [-] P_mu
 
 
 @dataclass(slots=True)

@@ -517,10 +517,13 @@ class LateralEstimator:
         last = self._last
         if last is None:
             rls = self.rls
-            return LateralEstimate(0.0, 0.0, rls.front, rls.rear, rls.variance_front, rls.variance_rear, False, False)
+            friction = self.friction
+            return LateralEstimate(0.0, 0.0, rls.front, rls.rear, rls.variance_front, rls.variance_rear, False, False,
+                                   friction.mu, friction.p_mm)
         return LateralEstimate(
             last.body_slip_angle, last.yaw_rate, last.cornering_stiffness_front, last.cornering_stiffness_rear,
             last.cornering_stiffness_front_variance, last.cornering_stiffness_rear_variance, False, False,
+            last.road_friction, last.road_friction_variance,
         )
 
     def _friction_step(
@@ -699,6 +702,7 @@ class LateralEstimator:
         estimate = LateralEstimate(
             observer.slip, observer.yaw_rate, rls.front * load_f, rls.rear * load_r,
             rls.variance_front * load_f * load_f, rls.variance_rear * load_r * load_r, updated, True,
+            self.friction.mu, self.friction.p_mm,
         )
         if not math.isfinite(estimate.body_slip_angle + estimate.yaw_rate + estimate.cornering_stiffness_front
                              + estimate.cornering_stiffness_rear + estimate.cornering_stiffness_front_variance

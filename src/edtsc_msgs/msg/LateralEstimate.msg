@@ -7,5 +7,7 @@ float64 cornering_stiffness_front       # [N/rad] C_f per tyre, as in the paper'
 float64 cornering_stiffness_rear        # [N/rad] C_r per tyre
 float64 cornering_stiffness_front_variance  # [(N/rad)^2] RLS covariance Gamma[0,0]
 float64 cornering_stiffness_rear_variance   # [(N/rad)^2] RLS covariance Gamma[1,1]
+float64 road_friction                   # [-] mu of the road-friction EKF (friction.py; beyond the paper), 1 = the tyre data's dry road
+float64 road_friction_variance          # [-] its variance P_mu: near its initial 0.09 while the tyres run linear (mu unobservable there)
 bool rls_updated                        # true when this step's RLS update ran (excitation gate open)
 bool valid                              # false while an input was non-finite and the last good estimate is held
