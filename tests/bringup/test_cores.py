@@ -18,12 +18,13 @@ def test_no_core_changes_the_values_it_receives():
     loop = build_closed_loop(config.values_dict())
     plant = loop.plant
     checked = 0
+    lateral = None
     while not plant.finished and plant.step_index < 600:
         imu, wheels, feedback = plant.sensors()
         driver = plant.driver_input()
-        inputs = (imu, wheels, feedback, driver)
+        inputs = (imu, wheels, feedback, driver, lateral)  # the torque observer reads the previous lateral estimate
         before = copy.deepcopy(inputs)
-        traction = loop.torque_observer.step(feedback, wheels, imu)
+        traction = loop.torque_observer.step(feedback, wheels, imu, driver, lateral)
         lateral = loop.lateral_estimator.step(imu, driver, wheels, feedback)
         yaw = loop.yaw_controller.step(imu, driver, wheels, lateral)
         slip = loop.slip_controller.step(traction, driver)
@@ -32,7 +33,7 @@ def test_no_core_changes_the_values_it_receives():
         command, _fis = loop.integrator.step(driver, yaw, slip, traction)
         command_before = copy.deepcopy(command)
         plant.step(command)
-        assert [dataclasses.astuple(v) for v in inputs] == [dataclasses.astuple(v) for v in before]
+        assert [v and dataclasses.astuple(v) for v in inputs] == [v and dataclasses.astuple(v) for v in before]
         assert [dataclasses.astuple(v) for v in produced] == [dataclasses.astuple(v) for v in produced_before]
         assert dataclasses.astuple(command) == dataclasses.astuple(command_before)
         checked += 1

@@ -73,8 +73,8 @@ def test_remapped_topics_go_out_under_the_contract_names(source, tmp_path):
     for name in ("/car/imu", "/car/wheel_speeds", "/car/inverter", "/car/driver"):
         for log, data in raw[name]:
             arrivals.setdefault(name, {})[cdr_stamp_ns(data)] = log
-    expected_traction = {max(arrivals[n][s] for n in ("/car/imu", "/car/wheel_speeds", "/car/inverter")): s
-                         for s in arrivals["/car/imu"]}
+    expected_traction = {max(arrivals[n][s] for n in ("/car/imu", "/car/wheel_speeds", "/car/inverter", "/car/driver"))
+                         : s for s in arrivals["/car/imu"]}
     got = {b.log_ns: stamp for b in schedule.batches for topic, stamp in b.expect if topic == topics.TRACTION.name}
     assert got == expected_traction
 

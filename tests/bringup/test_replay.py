@@ -28,7 +28,7 @@ from test_replay_bags import (
 
 from edtsc_bringup import cli
 from edtsc_bringup.api import report as rp
-from edtsc_bringup.api.bagdata import Stream, synchronize
+from edtsc_bringup.api.bagdata import Stream, previous_step_values, synchronize
 from edtsc_bringup.api.estimation import simulate_bicycle
 from edtsc_bringup.api.replay import replay
 from edtsc_common import topics
@@ -196,9 +196,23 @@ def test_bag_missing_a_needed_topic_is_a_one_line_error_without_output(source, t
     code, _, err = _run(["replay", bag, "--estimator", "lateral", "--out", out], capsys)
     _assert_one_line_error(code, err, str(bag), "/driver/input (driver)", "lateral")
     assert _no_output(out)
-    # the torque observer does not read the driver: the same bag replays for it
-    code, _, _ = _run(["replay", bag, "--estimator", "traction", "--out", out], capsys)
+    # the torque observer reads the steering angle too (front-axle geometry)
+    code, _, err = _run(["replay", bag, "--estimator", "traction", "--out", out], capsys)
+    _assert_one_line_error(code, err, str(bag), "/driver/input (driver)", "traction")
+    assert _no_output(out)
+
+
+def test_the_lateral_estimate_is_optional_for_the_traction_replay(source, tmp_path, capsys):
+    """A bag without /estimation/lateral (a car without this project's lateral estimator) replays the torque
+    observer with its no-lateral fallback; the estimates then differ from the recorded ones, which had it."""
+    bag = bag_without(source, tmp_path / "no_lateral", drop={topics.LATERAL.name})
+    out = tmp_path / "out"
+    code, _, _ = _run(["replay", bag, "--estimator", "traction", "--out", out, "--json", tmp_path / "r.json"], capsys)
     assert code == 0
+    result = json.loads((tmp_path / "r.json").read_text())
+    reproduction = result["reproduction"]["traction"]
+    assert reproduction["compared"] == reproduction["recorded"] > 0
+    assert 0 < reproduction["identical"] < reproduction["compared"]  # the first step never had a lateral input
 
 
 @pytest.mark.parametrize("how", ["truncated", "corrupt"])
@@ -283,6 +297,48 @@ def test_synchronisation_equals_a_step_node_fed_the_same_messages(isolated_ros_d
         rclpy.shutdown()
     assert computed[4:] == [("a1010", "b1010"), ("a1011", "b1011"), ("a1012", "b1012")]
     assert [s.inputs for s in synchronize({"a": a, "b": b}, ("a", "b"))] == computed
+
+
+def test_previous_step_input_equals_a_step_node_fed_the_same_messages(isolated_ros_domain):
+    """A StepNode with a previous-step input p (the torque observer's lateral estimate of step k-1) against
+    bagdata.previous_step_values: the first step gets None; p of the previous step arriving before or after this
+    step's own inputs gives the same result; a step waits for it; when p skipped a step (stamp 30) and a later
+    one has come, the newest earlier one stands in."""
+    import rclpy
+
+    from edtsc_common.ros_node import StepNode
+
+    a_items = [(1, 10, "a10"), (3, 20, "a20"), (6, 30, "a30"), (9, 40, "a40"), (12, 50, "a50")]
+    p_items = [(2, 10, "p10"), (7, 20, "p20"), (13, 40, "p40")]  # p20 after a30 arrived; p30 never comes
+    a, p = _stream(a_items), _stream(p_items)
+    computed = []
+
+    class Probe(StepNode):
+        def compute(self, inputs):
+            computed.append((inputs["a"], inputs["p"]))
+            return []
+
+    rclpy.init()
+    try:
+        node = Probe("previous_probe", inputs=(("a", topics.IMU),), outputs=())
+        node._previous_inputs = (("p", topics.LATERAL),)  # what open_endpoints sets, without the DDS endpoints
+        node._previous, node._previous_newest = {"p": {}}, {"p": -1}
+        arrivals = sorted([(log, "a", stamp, v) for log, stamp, v in zip(a.log_ns, a.stamps, a.values, strict=True)]
+                          + [(log, "p", stamp, v) for log, stamp, v in zip(p.log_ns, p.stamps, p.values,
+                                                                          strict=True)])
+        for _, name, stamp, value in arrivals:
+            if name == "a":
+                node._on_input(name, stamp, value)
+            else:
+                node._on_previous_step_input(name, stamp, value)
+        node.destroy_node()
+    finally:
+        rclpy.shutdown()
+    # 10: first, None; 20: p10 (there before a20); 30: waits for p20 (after a30); 40: p30 skipped, p40 shows it,
+    # the newest earlier p20 stands in; 50: would wait for p40 -- it came, p40
+    assert computed == [("a10", None), ("a20", "p10"), ("a30", "p20"), ("a40", "p20"), ("a50", "p40")]
+    steps = synchronize({"a": a}, ("a",))
+    assert list(zip([s.inputs[0] for s in steps], previous_step_values(steps, p), strict=True)) == computed
 
 
 # --- what the consistency metrics read from the cores --------------------------------------------------------

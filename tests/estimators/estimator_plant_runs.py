@@ -42,11 +42,12 @@ def run_open_loop(scenario: str, overrides: dict[str, Any] | None = None, *, see
     traction_core = make_torque_observer(values)
     lateral_core = make_lateral_estimator(values)
     rows = []
+    la = None  # the torque observer takes the lateral estimate of the previous step, as in the node graph
     while not plant.finished:
         imu, wheels, feedback = plant.sensors()
         driver = plant.driver_input()
         truth = plant.ground_truth()
-        tr = traction_core.step(feedback, wheels, imu)
+        tr = traction_core.step(feedback, wheels, imu, driver, la)
         la = lateral_core.step(imu, driver, wheels, feedback)
         rows.append((
             plant.time, tr.drive_force_left, tr.drive_force_right, *truth.drive_force,

@@ -28,13 +28,12 @@ def dlc100():
     return run_open_loop("dlc100")
 
 
-def _assert_traction_figures(run, *, slip_correlation: bool = True):
+def _assert_traction_figures(run):
     assert run.valid.all()
     assert traction_force_correlation(run) > 0.95
     for wheel in range(2):
         assert rms(run.slip[:, wheel] - run.slip_true[:, wheel]) < 0.01
-        if slip_correlation:
-            assert pearson(run.slip[:, wheel], run.slip_true[:, wheel]) > 0.99
+        assert pearson(run.slip[:, wheel], run.slip_true[:, wheel]) > 0.99
 
 
 def test_dlc100_traction_estimates_meet_the_targets(dlc100):
@@ -105,9 +104,17 @@ def test_skidpad_stiffnesses_within_ten_percent_from_two_seconds_into_the_circle
     assert np.abs(errors).max() < 0.10
 
 
+def test_mu_jump_traction_estimates_meet_the_targets_in_steady_cornering():
+    """Steady cornering, where a rear wheel's slip hardly varies (so a small error weighs heavily in r): the slip
+    ratio correlation needs the front-axle speed reference (front_axle.py: steering geometry with the lateral
+    estimate's body slip, and the front tyres' slip with its road friction). Measured r 0.994, RMS 0.0006 (the
+    front wheels' plain mean, corrected by L gamma only: 0.900 / 0.0050)."""
+    _assert_traction_figures(run_open_loop("mu_jump"))
+
+
 @pytest.mark.long
-@pytest.mark.parametrize("scenario", ["skidpad", "mu_jump", "sine_dwell"])
-def test_steady_and_limit_cornering_keep_the_slip_error_small(scenario):
-    """In steady cornering one rear wheel's slip hardly varies, so its correlation says little; the RMS error
-    stays below 0.01 and the drive force correlation above 0.95."""
-    _assert_traction_figures(run_open_loop(scenario), slip_correlation=False)
+@pytest.mark.parametrize("scenario", ["skidpad", "sine_dwell"])
+def test_steady_and_limit_cornering_meet_the_traction_targets(scenario):
+    """The skidpad at 0.71 g and the sine with dwell: measured slip r 0.994 / 0.998, RMS 0.0007 / 0.0005 (before
+    the front-axle speed reference: 0.705 / 0.978)."""
+    _assert_traction_figures(run_open_loop(scenario))

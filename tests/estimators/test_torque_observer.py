@@ -12,7 +12,7 @@ from scipy import signal
 
 from edtsc_common.config import Entry
 from edtsc_common.errors import ParameterError
-from edtsc_common.signals import ImuReading, MotorFeedback, TractionEstimate, WheelSpeeds
+from edtsc_common.signals import DriverInput, ImuReading, MotorFeedback, TractionEstimate, WheelSpeeds
 from edtsc_estimators.params import TorqueObserverParams
 from edtsc_estimators.torque_observer import DisturbanceObserver, TorqueObserver
 
@@ -78,12 +78,16 @@ def test_constant_acceleration_is_exact_after_the_transient():
     assert torque == pytest.approx(reaction + KF * accel / WC, abs=1e-9)
 
 
+STRAIGHT = DriverInput(steering_angle=0.0, throttle=1.0, voltage_demand=0.0)
+
+
 def _readings(sample, *, front_scale: float = 1.0):
     wf = sample.front_wheel
     return (
         MotorFeedback(sample.current, sample.current, sample.motor_speed, sample.motor_speed),
         WheelSpeeds(wf * front_scale, wf, sample.motor_speed * 0.25, sample.motor_speed * 0.25),
-        ImuReading(0.0, 0.0, 0.0),
+        ImuReading(0.0, sample.acceleration, 0.0),
+        STRAIGHT,
     )
 
 
@@ -108,8 +112,10 @@ def test_traction_estimate_matches_an_independent_straight_line_model(torque_par
 
     Reaction torque: the Q-filtered true T_R (scipy.signal.lsim of Q(s)), to 1 % of its peak (Tustin and the
     sampling of the current). Speed: the fusion follows the front wheels, which themselves slip by
-    J_w a / (r^2 C_kappa) while the car accelerates, so the bound is that front-wheel error plus 5 mm/s; the slip
-    ratio (eq. 19) is then within 3e-3 of the model's from 5 m/s up.
+    -(f_r Fz + J_w a / r) / C_kappa while the car accelerates (up to 8 cm/s here); the estimator models that
+    slip (front_axle.py) with the model's own nominal values, so a tenth of it is left (what remains: a_x is
+    the body's, not each wheel's, and the slip stiffness is read at the model's static load). The slip ratio
+    (eq. 19) is then within 1e-3 of the model's from 5 m/s up.
     """
     observer = TorqueObserver(torque_params, dt=DT)
     estimates = [observer.step(*_readings(s)) for s in straight_run]
@@ -125,8 +131,8 @@ def test_traction_estimate_matches_an_independent_straight_line_model(torque_par
     slip_error = np.array([e.slip_ratio_left - s.slip for e, s in zip(estimates, straight_run, strict=True)])
     front_wheel_error = max(abs(s.front_wheel * 0.23 - s.speed) for s in straight_run)
     assert front_wheel_error < 0.1  # the model's front tyres slip a little, not a lot
-    assert np.abs(speed_error).max() < front_wheel_error + 5e-3
-    assert np.abs(slip_error).max() < 3e-3
+    assert np.abs(speed_error).max() < 0.1 * front_wheel_error
+    assert np.abs(slip_error).max() < 1e-3
     assert max(s.slip for s in straight_run) > 0.02  # the launch does make slip to estimate
 
 
@@ -163,21 +169,28 @@ def test_fusion_absorbs_a_mass_mismatch_that_eq16_alone_does_not(torque_params, 
     assert float(np.sqrt(np.mean(np.square(fused_error)))) < 0.1 * alone_rms
 
 
+FREE_ROLLING_SLIP = -0.015 / 19.9758  # [-] -f_r / (B_x C_x) of a front tyre on a straight (config/tyre.yaml)
+
+
 def test_rear_wheel_ground_speeds_include_the_yaw_rate(torque_params):
-    """Turning left at gamma = 0.5 rad/s, V = 10 m/s, both rear wheels rolling at 10 m/s: the inner (left) wheel's
-    ground speed is V - gamma t/2 = 9.7 m/s, so it slips by +0.03, the outer by -0.0291 (eq. 19)."""
+    """Turning left at gamma = 0.5 rad/s, V = 10 m/s without tyre slip angles, both rear wheels rolling at
+    10 m/s: the inner (left) wheel's ground speed is V - gamma t/2 = 9.7 m/s, so it slips by +0.03, the outer by
+    -0.0291 (eq. 19). The front wheels are steered to the kinematic angle tan(delta) = L gamma / V, along the
+    axle's velocity, so they roll at sqrt(V^2 + (L gamma)^2) (times 1 + their free-rolling slip, which at a zero
+    slip angle is the straight-running -f_r / (B_x C_x))."""
     observer = TorqueObserver(torque_params, dt=DT)
     gamma, v = 0.5, 10.0
     wm = v / (0.25 * 0.23)
     lateral = 1.53 * gamma
-    front = math.sqrt(v * v + lateral * lateral) / 0.23  # the front-axle centre also moves sideways at L gamma
+    front = math.sqrt(v * v + lateral * lateral) * (1.0 + FREE_ROLLING_SLIP) / 0.23
+    steer = DriverInput(math.atan(lateral / v), 0.0, 0.0)
     torque = KF * wm + FC  # zero reaction torque
     for _ in range(5):
         e = observer.step(MotorFeedback(torque / KT, torque / KT, wm, wm),
                           WheelSpeeds(front - 0.6 * gamma / 0.23, front + 0.6 * gamma / 0.23, 0.0, 0.0),
-                          ImuReading(gamma, 0.0, 0.0))
+                          ImuReading(gamma, 0.0, 0.0), steer)
     assert observer.front_wheels_reliable
-    assert e.vehicle_speed == pytest.approx(v, abs=0.01)
+    assert e.vehicle_speed == pytest.approx(v, abs=0.01)  # 5 steps of eq. 16 without the driving resistance
     assert e.slip_ratio_left == pytest.approx((v - (v - 0.3)) / v, abs=1e-3)
     assert e.slip_ratio_right == pytest.approx((v - (v + 0.3)) / (v + 0.3), abs=1e-3)
 
@@ -189,31 +202,36 @@ def test_encoder_dead_band_bounds_the_speed_without_pulling_it_to_zero(torque_pa
     v = 0.2
     wm = v / (0.25 * 0.23)
     hold = (KF * wm + FC * math.tanh(wm / BAND) + 0.015 * 260.0 * 9.80665 * math.tanh(v / 0.23) * 0.0575 / 2) / KT
-    observer.step(MotorFeedback(hold, hold, wm, wm), WheelSpeeds(v / 0.23, v / 0.23, 0.0, 0.0), ImuReading(0, 0, 0))
+    observer.step(MotorFeedback(hold, hold, wm, wm), WheelSpeeds(v / 0.23, v / 0.23, 0.0, 0.0), ImuReading(0, 0, 0),
+                  STRAIGHT)
     for _ in range(200):
-        e = observer.step(MotorFeedback(hold, hold, wm, wm), WheelSpeeds(0.0, 0.0, 0.0, 0.0), ImuReading(0, 0, 0))
+        e = observer.step(MotorFeedback(hold, hold, wm, wm), WheelSpeeds(0.0, 0.0, 0.0, 0.0), ImuReading(0, 0, 0),
+                          STRAIGHT)
     assert e.vehicle_speed == pytest.approx(v, abs=0.02)
     for _ in range(1000):  # 5 A more than holding: the model drifts up (0.33 m/s^2), the readings say < 0.3 m/s
-        e = observer.step(MotorFeedback(hold + 5, hold + 5, wm, wm), WheelSpeeds(0, 0, 0, 0), ImuReading(0, 0, 0))
+        e = observer.step(MotorFeedback(hold + 5, hold + 5, wm, wm), WheelSpeeds(0, 0, 0, 0), ImuReading(0, 0, 0),
+                          STRAIGHT)
     assert e.vehicle_speed <= torque_params.front_wheel_dead_band + 0.02
 
 
 @pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf, None])
-@pytest.mark.parametrize("field", ["feedback", "wheels", "imu"])
+@pytest.mark.parametrize("field", ["feedback", "wheels", "imu", "driver"])
 def test_non_finite_or_missing_input_holds_the_last_estimate(torque_params, straight_run, bad, field):
     observer = TorqueObserver(torque_params, dt=DT)
     reference = TorqueObserver(torque_params, dt=DT)
     for s in straight_run[:50]:
         good = observer.step(*_readings(s))
         reference.step(*_readings(s))
-    feedback, wheels, imu = _readings(straight_run[50])
+    feedback, wheels, imu, driver = _readings(straight_run[50])
     if field == "feedback":
         feedback = dataclasses.replace(feedback, current_left=bad)
     elif field == "wheels":
         wheels = dataclasses.replace(wheels, front_right=bad)
-    else:
+    elif field == "imu":
         imu = dataclasses.replace(imu, yaw_rate=bad)
-    held = observer.step(feedback, wheels, imu)
+    else:
+        driver = dataclasses.replace(driver, steering_angle=bad)
+    held = observer.step(feedback, wheels, imu, driver)
     assert not held.valid
     assert dataclasses.replace(held, valid=True) == good
     # the bad step left no trace: the estimates continue as if it had not happened
@@ -222,7 +240,7 @@ def test_non_finite_or_missing_input_holds_the_last_estimate(torque_params, stra
 
 
 def test_bad_input_on_the_first_step_gives_a_finite_invalid_estimate(torque_params):
-    e = TorqueObserver(torque_params).step(MotorFeedback(math.nan, 0, 0, 0), WheelSpeeds(0, 0, 0, 0), None)
+    e = TorqueObserver(torque_params).step(MotorFeedback(math.nan, 0, 0, 0), WheelSpeeds(0, 0, 0, 0), None, None)
     assert not e.valid
     assert all(math.isfinite(getattr(e, f.name)) for f in dataclasses.fields(TractionEstimate) if f.name != "valid")
 

@@ -355,12 +355,14 @@ def read_messages(path: Path | str, topic_names: Iterable[str] | None = None,
                   *, raw: bool = False) -> dict[str, list[tuple[int, object]]]:
     """Topic -> [(log time ns, message), ...] in log-time order; ``raw`` keeps the CDR bytes undecoded.
 
-    Any failure to read (truncated or corrupt MCAP, unknown type) is a BagError naming the bag.
+    Any failure to read (truncated or corrupt MCAP, unknown type) is a BagError naming the bag. So is a topic that
+    yields fewer messages than metadata.yaml lists: rosbags' MCAP reader stops silently at a damaged record inside
+    a chunk (api/bagdata.py, which checks the same for the replay), and a corrupt bag would read as a shorter run.
     """
     from rosbags.rosbag2 import Reader
 
     path = Path(path)
-    read_metadata(path)
+    info = read_metadata(path)
     wanted = set(topic_names) if topic_names is not None else None
     store = typestore()
     out: dict[str, list[tuple[int, object]]] = {}
@@ -376,6 +378,17 @@ def read_messages(path: Path | str, topic_names: Iterable[str] | None = None,
         raise
     except Exception as exc:
         raise BagError(f"{path}: cannot read bag ({exc.__class__.__name__}: {str(exc).splitlines()[0][:120]})") from exc
+    listed: dict[str, int] = {}
+    try:
+        for entry in info.get("topics_with_message_count") or ():
+            name = str(entry["topic_metadata"]["name"])
+            listed[name] = listed.get(name, 0) + int(entry["message_count"])
+    except (KeyError, TypeError, ValueError) as exc:
+        raise BagError(f"{path}: unreadable metadata ({exc.__class__.__name__}: topics_with_message_count)") from exc
+    for topic, messages in sorted(out.items()):
+        if topic in listed and len(messages) != listed[topic]:
+            raise BagError(f"{path}: corrupt bag: {topic} has {len(messages)} readable messages, metadata.yaml "
+                           f"lists {listed[topic]}")
     if wanted is not None:
         absent = sorted(wanted - set(out))
         if absent:

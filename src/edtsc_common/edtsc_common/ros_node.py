@@ -4,6 +4,12 @@ A step node subscribes to the topics of its inputs, gathers one message of each 
 control step it belongs to), and calls its core exactly once per complete stamp, in stamp order. That makes a
 node's output a pure function of the step's inputs, whatever order DDS delivers them in: the property behind
 "the ROS graph and the in-process engine agree bit for bit".
+
+A node may also take *previous-step* inputs: another node's output of the step this node computed last (the
+torque observer takes the lateral estimate of step k-1 with the sensors of step k). A step then waits for that
+message too, except for the first step the node computes (there is no previous one; the core gets None). Should
+it never come (the other node skipped that step, which only happens in a realtime run behind the wall clock), the
+node goes on as soon as the other node has published a later step, with the newest earlier message it holds.
 """
 
 from __future__ import annotations
@@ -88,6 +94,10 @@ class StepNode(Node):
     def __init__(self, node_name: str, *, inputs: Sequence[tuple[str, Topic]], outputs: Sequence[Topic]):
         super().__init__(node_name)
         self._input_names = [name for name, _ in inputs]
+        self._previous_inputs: tuple[tuple[str, Topic], ...] = ()
+        # per previous-step input: {stamp: value} of the messages not yet used, and the newest stamp seen
+        self._previous: dict[str, dict[int, Any]] = {}
+        self._previous_newest: dict[str, int] = {}
         self._pending: dict[int, dict[str, Any]] = {}
         self._last_stamp = -1
         self.dropped_steps = 0
@@ -99,11 +109,15 @@ class StepNode(Node):
         self._step_publishers: dict[str, tuple[Any, Callable[[int, Any], bytes]]] = {}
         self._diagnostics = self.create_publisher(DiagnosticArray, DIAGNOSTICS.name, 10)
 
-    def open_endpoints(self) -> None:
+    def open_endpoints(self, *, previous_step_inputs: Sequence[tuple[str, Topic]] = ()) -> None:
         """Create the step publishers and the input subscriptions: the last call of a subclass's ``__init__``,
         after its core is warmed up. The launcher releases the plant once every endpoint is matched, so a node
         whose endpoints exist is ready to keep pace (announced before a first-time numba compilation, a node in a
-        realtime run missed its first seconds while the plant already ran)."""
+        realtime run missed its first seconds while the plant already ran). ``previous_step_inputs``: (name,
+        topic) of the inputs taken from the previous step (module docstring); they may depend on parameters."""
+        self._previous_inputs = tuple(previous_step_inputs)
+        self._previous = {name: {} for name, _ in self._previous_inputs}
+        self._previous_newest = {name: -1 for name, _ in self._previous_inputs}
         # (publisher, serialiser): outputs go out as CDR bytes packed straight from the dataclass
         self._step_publishers.update({
             t.name: (self.create_publisher(message_class(t.msgtype), t.name, STEP_QOS), FastSerializer(t).serialize)
@@ -111,18 +125,24 @@ class StepNode(Node):
         })
         for name, topic in self._inputs:
             self.create_subscription(
-                message_class(topic.msgtype), topic.name, self._make_callback(name, FastDeserializer(topic)),
-                STEP_QOS, raw=True,
+                message_class(topic.msgtype), topic.name,
+                self._make_callback(name, FastDeserializer(topic), self._on_input), STEP_QOS, raw=True,
+            )
+        for name, topic in self._previous_inputs:
+            self.create_subscription(
+                message_class(topic.msgtype), topic.name,
+                self._make_callback(name, FastDeserializer(topic), self._on_previous_step_input), STEP_QOS, raw=True,
             )
 
-    def _make_callback(self, name: str, deserializer: FastDeserializer) -> Callable[[bytes], None]:
+    def _make_callback(self, name: str, deserializer: FastDeserializer,
+                       handler: Callable[[str, int, Any], None]) -> Callable[[bytes], None]:
         def callback(raw: bytes) -> None:
             try:
                 stamp, value = deserializer.deserialize(raw)
             except struct.error:
                 self.malformed_messages += 1  # truncated bytes: dropped, counted in the diagnostics
                 return
-            self._on_input(name, stamp, value)
+            handler(name, stamp, value)
 
         return callback
 
@@ -137,7 +157,39 @@ class StepNode(Node):
                 del self._pending[oldest]
                 self.dropped_steps += 1
             return
-        del self._pending[stamp]
+        if self._previous_inputs:
+            self._run_ready()
+        else:
+            del self._pending[stamp]
+            self._compute_step(stamp, slot)
+
+    def _on_previous_step_input(self, name: str, stamp: int, value: Any) -> None:
+        if stamp < self._last_stamp:
+            return  # older than the step it could still serve
+        held = self._previous[name]
+        held[stamp] = value
+        if len(held) > MAX_PENDING_STAMPS:  # this node's own inputs stopped coming: keep the newest only
+            del held[min(held)]
+        if stamp > self._previous_newest[name]:
+            self._previous_newest[name] = stamp
+        self._run_ready()
+
+    def _run_ready(self) -> None:
+        """Compute the oldest complete step, then the next, while their previous-step inputs are there."""
+        total = len(self._input_names)
+        while True:
+            complete = [s for s, slot in self._pending.items() if len(slot) == total]
+            if not complete:
+                return
+            previous = self._previous_values()
+            if previous is None:
+                return  # a previous-step input of the last computed step is still on its way
+            stamp = min(complete)
+            slot = self._pending.pop(stamp)
+            slot.update(previous)
+            self._compute_step(stamp, slot)
+
+    def _compute_step(self, stamp: int, slot: dict[str, Any]) -> None:
         self._drop_before(stamp)
         self._last_stamp = stamp
         for topic_name, value in self.compute(slot):
@@ -146,6 +198,25 @@ class StepNode(Node):
         self._steps += 1
         if self._steps % DIAGNOSTIC_PERIOD_STEPS == 0:
             self.publish_status(stamp)
+
+    def _previous_values(self) -> dict[str, Any] | None:
+        """{name: the message of the last computed step (None before the first)}, or None while one is awaited."""
+        last = self._last_stamp
+        values: dict[str, Any] = {}
+        for name, _ in self._previous_inputs:
+            held = self._previous[name]
+            if last < 0:
+                values[name] = None
+            elif last in held:
+                values[name] = held[last]
+            elif self._previous_newest[name] > last:  # that step was skipped upstream: the newest older one
+                older = [s for s in held if s < last]
+                values[name] = held[max(older)] if older else None
+            else:
+                return None
+            for old in [s for s in held if s < last]:
+                del held[old]
+        return values
 
     def _drop_before(self, stamp: int) -> None:
         for old in [s for s in self._pending if s < stamp]:

@@ -49,15 +49,20 @@ def run_estimator_benchmark(*, steps: int = 20000, seed: int = 0) -> dict[str, f
     traction = make_torque_observer(values)
     lateral = make_lateral_estimator(values)
     inputs = _inputs(steps, seed)
-    start = time.perf_counter()
-    for imu, _, wheels, feedback in inputs:
-        traction.step(feedback, wheels, imu)
-    traction_us = (time.perf_counter() - start) / steps * 1e6
+    # the lateral estimates first, so the torque observer is timed with the previous step's one as in the graph
     start = time.perf_counter()
     updates = 0
+    estimates = []
     for imu, driver, wheels, feedback in inputs:
-        updates += lateral.step(imu, driver, wheels, feedback).rls_updated
+        estimate = lateral.step(imu, driver, wheels, feedback)
+        updates += estimate.rls_updated
+        estimates.append(estimate)
     lateral_us = (time.perf_counter() - start) / steps * 1e6
+    previous = [None, *estimates[:-1]]
+    start = time.perf_counter()
+    for (imu, driver, wheels, feedback), estimate in zip(inputs, previous, strict=True):
+        traction.step(feedback, wheels, imu, driver, estimate)
+    traction_us = (time.perf_counter() - start) / steps * 1e6
     figures = {
         "torque_observer_us_per_step": traction_us,
         "lateral_estimator_us_per_step": lateral_us,

@@ -37,6 +37,14 @@ class TorqueObserverParams(ParamGroup):
     resistance_speed_band: float = spec("m/s", gt=0.0)  # tanh(V / band) for sign(V) in the rolling resistance
     track_width: float = spec("m", gt=0.0)  # t, for the per-wheel ground speed V -/+ gamma t / 2
     wheelbase: float = spec("m", gt=0.0)  # L = l_f + l_r, for the front-axle kinematic correction
+    # Front-axle speed reference (front_axle.py): geometry and the front tyres' longitudinal slip
+    cg_to_front_axle: float = spec("m", gt=0.0)  # l_f: the front axle's lateral velocity v_y + l_f gamma
+    front_tyre_lateral_peak_slip_angle: float = spec("rad", gt=0.0, lt=1.5)  # alpha* of the front tyre
+    front_tyre_longitudinal_peak_slip: float = spec("-", gt=0.0, lt=1.0)  # kappa*
+    front_tyre_longitudinal_shape: float = spec("-", gt=1.0, lt=2.0)  # C_x (one interior peak: 1 < C < 2)
+    front_tyre_longitudinal_curvature: float = spec("-", lt=1.0)  # E_x (E < 1)
+    steering_delay_steps: int = spec("-", ge=0)  # control steps between the steering command and the wheels
+    lateral_input: bool = spec("-")  # use the lateral estimate of the previous step (beta, mu); node subscribes
     # Vehicle-speed fusion toward the free-rolling front wheels
     speed_observer_bandwidth: float = spec("rad/s", gt=0.0)  # omega_v: double pole of the speed/bias observer
     front_mismatch_limit: float = spec("m/s", gt=0.0)  # gate: |r (w_FR - w_FL) - gamma t| above = unreliable

@@ -30,12 +30,14 @@ the filtered T_R^ would lag the speed by dF / (omega_c M) after every torque ste
 from __future__ import annotations
 
 import math
+from collections import deque
 
-from edtsc_common.signals import ImuReading, MotorFeedback, TractionEstimate, WheelSpeeds
+from edtsc_common.errors import ParameterError
+from edtsc_common.signals import DriverInput, ImuReading, LateralEstimate, MotorFeedback, TractionEstimate, WheelSpeeds
 from edtsc_estimators.filters import FirstOrderLowPass
+from edtsc_estimators.front_axle import FrontAxleSpeed
 from edtsc_estimators.params import TorqueObserverParams
 from edtsc_estimators.slip_estimator import VehicleSpeedObserver, resistance_from_coefficients, slip_ratio
-from edtsc_estimators.speed import vehicle_speed_from_wheels
 
 
 class DisturbanceObserver:
@@ -95,11 +97,17 @@ class DisturbanceObserver:
 class TorqueObserver:
     """Traction estimate of the two rear wheels, once per control step (dt [s], 5 ms).
 
-    ``step(feedback, wheels, imu)`` uses: motor currents and shaft speeds (both motors), the front wheel speeds,
-    the yaw rate. Per motor, T_R^ (DisturbanceObserver) and F_x^ = T_R^/(G r); the body speed V from eq. 16
-    fused toward the front wheels (slip_estimator.VehicleSpeedObserver, gated off while the two front wheels
-    disagree by more than ``front_mismatch_limit`` beyond the yaw-rate difference gamma t, i.e. while one of them
-    is not rolling free); each rear wheel's slip by eq. 19 against its own ground speed V -/+ gamma t / 2.
+    ``step(feedback, wheels, imu, driver, lateral)`` uses: motor currents and shaft speeds (both motors), the
+    front wheel speeds, the yaw rate and a_x, the driver's steering command, and the lateral estimate of the
+    previous control step (body slip and road friction; None when there is none, e.g. the first step). Per motor,
+    T_R^ (DisturbanceObserver) and F_x^ = T_R^/(G r); the body speed V from eq. 16 fused toward the front wheels'
+    v_x (front_axle.FrontAxleSpeed: axle geometry and front tyre slip; slip_estimator.VehicleSpeedObserver,
+    gated off while the two front wheels disagree by more than ``front_mismatch_limit`` beyond the yaw-rate
+    difference gamma t, i.e. while one of them is not rolling free); each rear wheel's slip by eq. 19 against its
+    own ground speed V -/+ gamma t / 2. The lateral estimate is 5 ms old by construction (the two estimators run
+    side by side on the same step's measurements); body slip and friction change little in 5 ms. A non-finite or
+    invalid lateral estimate is ignored (the no-rear-slip kinematics and mu = 1 stand in), as is every lateral
+    estimate with ``lateral_input`` false.
     Below ``front_wheel_dead_band`` the wheel-speed encoders report 0 (no tooth edge within their time-out):
     two zero front readings only bound the speed to [0, dead band] and the fusion corrects toward that interval.
 
@@ -127,12 +135,27 @@ class TorqueObserver:
         self.left = DisturbanceObserver(**kwargs)
         self.right = DisturbanceObserver(**kwargs)
         self.speed_observer = VehicleSpeedObserver(bandwidth=p.speed_observer_bandwidth, dt=dt)
+        cg_to_rear_axle = p.wheelbase - p.cg_to_front_axle
+        if not cg_to_rear_axle > 0.0:
+            raise ParameterError(f"torque_observer.cg_to_front_axle: must be < torque_observer.wheelbase "
+                             f"({p.wheelbase!r}), got {p.cg_to_front_axle!r}")
+        self.front_axle = FrontAxleSpeed(
+            wheel_radius=p.wheel_radius, cg_to_front_axle=p.cg_to_front_axle, wheelbase=p.wheelbase,
+            rolling_resistance_coefficient=p.rolling_resistance_coefficient, wheel_inertia=p.front_wheel_inertia,
+            wheel_load=0.5 * p.vehicle_mass * p.gravity * cg_to_rear_axle / p.wheelbase,  # static, per wheel
+            lateral_peak_slip_angle=p.front_tyre_lateral_peak_slip_angle,
+            longitudinal_peak_slip=p.front_tyre_longitudinal_peak_slip,
+            longitudinal_shape=p.front_tyre_longitudinal_shape,
+            longitudinal_curvature=p.front_tyre_longitudinal_curvature,
+        )
+        self._steering_history: deque[float] = deque()
         self._force_per_torque = 1.0 / (p.gear_ratio * p.wheel_radius)  # F_x = T_R / (G r)
         self._wheel_per_motor = p.gear_ratio * p.wheel_radius  # V_w = r G omega_m
         self._inv_mass = 1.0 / (p.vehicle_mass + 2.0 * p.front_wheel_inertia / p.wheel_radius**2)  # 1 / M_eq
         self._aero = 0.5 * p.air_density * p.drag_area
         self._rolling = p.rolling_resistance_coefficient * p.vehicle_mass * p.gravity
         self.front_wheels_reliable = False
+        self.front_speed = math.nan
         # J_n / (G r M_eq) [m/s per rad/s of motor speed]: the speed share of the rotors' and rear wheels' momentum
         self._inertia_per_mass = p.nominal_inertia * self._force_per_torque * self._inv_mass
         self._previous_speed_l = self._previous_speed_r = 0.0
@@ -143,7 +166,18 @@ class TorqueObserver:
         self.right.reset()
         self.speed_observer.reset()
         self.front_wheels_reliable = False
+        self.front_speed = math.nan
+        self._steering_history.clear()
         self._last = None
+
+    def _applied_steering(self, command: float) -> float:
+        """The road-wheel angle behind this step's wheel speeds [rad]: the command of ``steering_delay_steps``
+        steps earlier (as the lateral estimator's; the first steps use the oldest command there is)."""
+        history = self._steering_history
+        history.append(command)
+        if len(history) > self.params.steering_delay_steps:
+            return history.popleft()
+        return history[0]
 
     def _held(self) -> TractionEstimate:
         last = self._last
@@ -154,7 +188,10 @@ class TorqueObserver:
             last.slip_ratio_left, last.slip_ratio_right, last.vehicle_speed, valid=False,
         )
 
-    def step(self, feedback: MotorFeedback, wheels: WheelSpeeds, imu: ImuReading) -> TractionEstimate:
+    def step(
+        self, feedback: MotorFeedback, wheels: WheelSpeeds, imu: ImuReading, driver: DriverInput,
+        lateral: LateralEstimate | None = None,
+    ) -> TractionEstimate:
         try:
             current_l = feedback.current_left
             current_r = feedback.current_right
@@ -163,12 +200,17 @@ class TorqueObserver:
             front_l = wheels.front_left
             front_r = wheels.front_right
             yaw_rate = imu.yaw_rate
+            ax = imu.ax
+            steering = driver.steering_angle
             # a sum is non-finite iff a term is (inf - inf = nan); only absurd magnitudes near 1e308 overflow
-            finite = math.isfinite(current_l + current_r + speed_l + speed_r + front_l + front_r + yaw_rate)
+            finite = math.isfinite(current_l + current_r + speed_l + speed_r + front_l + front_r + yaw_rate + ax
+                                   + steering)
         except (AttributeError, TypeError):
             finite = False
         if not finite:
             return self._held()
+        tan_body_slip, friction = self._lateral_inputs(lateral)
+        steering = self._applied_steering(steering)
 
         p = self.params
         torque_l = self.left.update(current_l, speed_l)
@@ -177,19 +219,22 @@ class TorqueObserver:
         force_r = torque_r * self._force_per_torque
 
         track = p.track_width
-        v_front = vehicle_speed_from_wheels(
-            wheels, wheel_radius=p.wheel_radius, yaw_rate=yaw_rate, wheelbase=p.wheelbase
-        )
+        observer = self.speed_observer
         mismatch = p.wheel_radius * (front_r - front_l) - yaw_rate * track
         reliable = -p.front_mismatch_limit <= mismatch <= p.front_mismatch_limit
         self.front_wheels_reliable = reliable
-        observer = self.speed_observer
         # eq. 16 driven by the reaction torque of eq. 11 *before* the Q-filter, in momentum form: the Q-filter
         # makes eq. 11 proper for a pointwise estimate, but eq. 16 integrates T_R, and the integral of
         # -J_n domega_m/dt is simply -J_n (omega_m,k - omega_m,k-1). Integrating the filtered T_R^ instead lags
         # the speed by (1/omega_c) dF/M after each torque step: 0.03 m/s at a launch, a slip error of 0.03 at 1 m/s.
         static_force = (self.left.static + self.right.static) * self._force_per_torque
+        self.front_speed = math.nan  # the front axle's v_x [m/s] of this step's correction; NaN: no correction
         if not observer.initialised:
+            v_front = self.front_axle.speed(
+                front_left=front_l, front_right=front_r, steering_angle=steering, yaw_rate=yaw_rate,
+                longitudinal_acceleration=ax, speed_estimate=0.5 * p.wheel_radius * (front_l + front_r),
+                tan_body_slip=tan_body_slip, friction=friction,
+            )
             observer.initialise(max(v_front, 0.0))
         else:
             resistance = resistance_from_coefficients(
@@ -207,7 +252,14 @@ class TorqueObserver:
                 elif observer.speed < 0.0:
                     observer.update(0.0)
             elif reliable:
-                observer.update(v_front)
+                # v_x from the front axle, its slip angle from the prior speed (front_axle.py)
+                measured = self.front_axle.speed(
+                    front_left=front_l, front_right=front_r, steering_angle=steering, yaw_rate=yaw_rate,
+                    longitudinal_acceleration=ax, speed_estimate=observer.speed, tan_body_slip=tan_body_slip,
+                    friction=friction,
+                )
+                self.front_speed = measured
+                observer.update(measured)
         # physical bounds on the integrator states: inconsistent inputs (a front-wheel fault and a current-sensor
         # fault at once) must not wind them up without limit
         limit = p.max_speed
@@ -230,3 +282,15 @@ class TorqueObserver:
         estimate = TractionEstimate(torque_l, torque_r, force_l, force_r, slip_l, slip_r, speed, valid=True)
         self._last = estimate
         return estimate
+
+    def _lateral_inputs(self, lateral: LateralEstimate | None) -> tuple[float | None, float]:
+        """(tan(beta) or None, mu) from the previous step's lateral estimate; (None, 1) without a usable one."""
+        if lateral is None or not self.params.lateral_input:
+            return None, 1.0
+        try:
+            beta = lateral.body_slip_angle
+            friction = lateral.road_friction
+            usable = lateral.valid and abs(beta) < 1.0 and 0.0 < friction < 10.0  # also rejects NaN
+        except (AttributeError, TypeError):
+            return None, 1.0
+        return (math.tan(beta), friction) if usable else (None, 1.0)

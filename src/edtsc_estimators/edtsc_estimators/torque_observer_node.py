@@ -1,6 +1,8 @@
 """torque_observer_node: motor reaction-torque observer and slip-ratio estimator (paper eqs 5-20) as a ROS node.
 
-Inputs per step: /motors/feedback, /wheels/speed, /imu/data. Output: /estimation/traction.
+Inputs per step: /motors/feedback, /wheels/speed, /imu/data, /driver/input (steering), and /estimation/lateral of
+the previous step (body slip and road friction for the front-axle speed reference; not subscribed with
+``torque_observer.lateral_input`` false, for a car without the lateral estimator). Output: /estimation/traction.
 """
 
 from __future__ import annotations
@@ -20,19 +22,22 @@ class TorqueObserverNode(StepNode):
     def __init__(self) -> None:
         super().__init__(
             "torque_observer",
-            inputs=(("feedback", topics.MOTOR_FEEDBACK), ("wheels", topics.WHEELS), ("imu", topics.IMU)),
+            inputs=(("feedback", topics.MOTOR_FEEDBACK), ("wheels", topics.WHEELS), ("imu", topics.IMU),
+                    ("driver", topics.DRIVER)),
             outputs=(topics.TRACTION,),
         )
         values = declare_config_parameters(self)
         # warm-up on a throw-away instance (see signals.WARM_UP_IMU): no JIT stall in the first real step
         make_torque_observer(values).step(
-            W.WARM_UP_FEEDBACK, W.WARM_UP_WHEELS, W.WARM_UP_IMU
+            W.WARM_UP_FEEDBACK, W.WARM_UP_WHEELS, W.WARM_UP_IMU, W.WARM_UP_DRIVER, W.WARM_UP_LATERAL
         )
         self._core = make_torque_observer(values)
-        self.open_endpoints()
+        lateral_input = self._core.params.lateral_input
+        self.open_endpoints(previous_step_inputs=(("lateral", topics.LATERAL),) if lateral_input else ())
 
     def compute(self, inputs: dict) -> list:
-        estimate = self._core.step(inputs["feedback"], inputs["wheels"], inputs["imu"])
+        estimate = self._core.step(inputs["feedback"], inputs["wheels"], inputs["imu"], inputs["driver"],
+                                   inputs.get("lateral"))
         if estimate.valid:
             self.set_status(OK, "ok")
         else:

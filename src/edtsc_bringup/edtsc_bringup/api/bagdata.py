@@ -11,11 +11,13 @@ Synchronisation (:func:`synchronize`) is the estimator nodes' own (``edtsc_commo
 in arrival (log-time) order, one message of each input per header stamp, a step computed once, when its stamp
 is complete, in stamp order; a message for a stamp already computed is ignored, a stamp completing drops the
 incomplete older ones, and beyond MAX_PENDING_STAMPS incomplete stamps the oldest is forgotten. Feeding the
-cores the same sequence is what makes replay equal the nodes.
+cores the same sequence is what makes replay equal the nodes. A previous-step input (the torque observer's lateral
+estimate of step k-1, :func:`previous_step_values`) follows the StepNode's rule too.
 """
 
 from __future__ import annotations
 
+import bisect
 import contextlib
 import heapq
 import os
@@ -252,6 +254,30 @@ def synchronize(streams: Mapping[str, Stream], inputs: Sequence[str]) -> list[Sy
         last_stamp = stamp
         steps.append(SyncedStep(stamp, log, tuple(slot[:width])))
     return steps
+
+
+def previous_step_values(steps: Sequence[SyncedStep], stream: Stream | None) -> list[Any]:
+    """Per step, the previous-step input a StepNode hands its core (edtsc_common.ros_node): None on the first
+    step; else the message stamped as the step computed before it; if that one is missing but a later one exists
+    (skipped upstream), the newest earlier one (None if there is none). Where the node would still be waiting
+    (nothing at or after that stamp: the bag ends), None.
+
+    ``stream``: the input's messages (recorded, or a replay's own estimates), or None (no such input: None on
+    every step)."""
+    if stream is None:
+        return [None] * len(steps)
+    order = sorted(range(len(stream.stamps)), key=stream.stamps.__getitem__)
+    stamps = [stream.stamps[i] for i in order]
+    values = [stream.values[i] for i in order]
+    out: list[Any] = [None] * len(steps)
+    for i in range(1, len(steps)):
+        last = steps[i - 1].stamp
+        j = bisect.bisect_left(stamps, last)
+        if j < len(stamps) and stamps[j] == last:
+            out[i] = values[j]
+        elif j < len(stamps) and j > 0:  # skipped upstream, later ones exist: the newest earlier one
+            out[i] = values[j - 1]
+    return out
 
 
 def _tagged(stream: Stream, index: int):

@@ -51,6 +51,7 @@ def run_inprocess(config: Config, *, out: Path, progress: Callable[[float, float
     # collector's sight, a full collection no longer walks it (three of them cost 80 ms of a 0.4 s dlc100 run)
     gc.collect()
     gc.freeze()
+    lateral = None  # the torque observer takes the previous step's lateral estimate (docs/ARCHITECTURE.md)
     started = time.perf_counter()
     try:
         while not plant.finished and (max_steps is None or plant.step_index < max_steps):
@@ -58,7 +59,7 @@ def run_inprocess(config: Config, *, out: Path, progress: Callable[[float, float
             stamp = step_stamp_ns(k)
             imu, wheels, feedback = plant.sensors()
             driver = plant.driver_input()
-            traction = torque_observer(feedback, wheels, imu)
+            traction = torque_observer(feedback, wheels, imu, driver, lateral)
             lateral = lateral_estimator(imu, driver, wheels, feedback)
             yaw = yaw_controller(imu, driver, wheels, lateral)
             slip = slip_controller(traction, driver)
@@ -100,8 +101,8 @@ def _warm_up(loop: ClosedLoop) -> None:
     imu, wheels, feedback = loop.plant.sensors()
     driver = loop.plant.driver_input()
     loop.plant.ground_truth()
-    traction = loop.torque_observer.step(feedback, wheels, imu)
     lateral = loop.lateral_estimator.step(imu, driver, wheels, feedback)
+    traction = loop.torque_observer.step(feedback, wheels, imu, driver, lateral)
     yaw = loop.yaw_controller.step(imu, driver, wheels, lateral)
     slip = loop.slip_controller.step(traction, driver)
     command, _ = loop.integrator.step(driver, yaw, slip, traction)

@@ -19,7 +19,6 @@ from edtsc_bringup.api.bagdata import SyncedStep
 from edtsc_bringup.api.topic_map import EstimatorIO
 from edtsc_estimators.factory import make_lateral_estimator, make_torque_observer
 from edtsc_estimators.slip_estimator import resistance_from_coefficients
-from edtsc_estimators.speed import vehicle_speed_from_wheels
 
 NAN = math.nan
 
@@ -42,21 +41,26 @@ def build_core(io: EstimatorIO, values: Mapping[str, Any]) -> Any:
     return make_lateral_estimator(values)
 
 
-def run_estimator(io: EstimatorIO, steps: Sequence[SyncedStep], values: Mapping[str, Any]) -> EstimatorRun:
+def run_estimator(io: EstimatorIO, steps: Sequence[SyncedStep], values: Mapping[str, Any], *,
+                  previous: Mapping[str, Sequence[Any]] | None = None) -> EstimatorRun:
+    """``previous``: per previous-step input NAME of ``io``, one value per step (None where there is none;
+    bagdata.previous_step_values); a NAME not given is None on every step."""
     core = build_core(io, values)
     if io.name == "traction":
-        estimates, signals = _run_traction(core, steps)
+        lateral = (previous or {}).get("lateral") or [None] * len(steps)
+        estimates, signals = _run_traction(core, steps, lateral)
     else:
         estimates, signals = _run_lateral(core, steps)
     return EstimatorRun(io=io, stamps=np.fromiter((s.stamp for s in steps), dtype=np.int64, count=len(steps)),
                         log_ns=[s.log_ns for s in steps], estimates=estimates, signals=signals)
 
 
-def _run_traction(core: Any, steps: Sequence[SyncedStep]) -> tuple[list[Any], dict[str, np.ndarray]]:
-    """TorqueObserver.step(feedback, wheels, imu) per step, plus:
+def _run_traction(core: Any, steps: Sequence[SyncedStep], lateral: Sequence[Any]
+                  ) -> tuple[list[Any], dict[str, np.ndarray]]:
+    """TorqueObserver.step(feedback, wheels, imu, driver, lateral of the previous step) per step, plus:
 
-    - ``speed_innovation`` [m/s]: V_front - V^-, the speed observer's a-priori innovation (front wheels' speed,
-      kinematically corrected, against the model's prediction before the correction), on the steps where the
+    - ``speed_innovation`` [m/s]: V_front - V^-, the speed observer's a-priori innovation (the front axle's v_x,
+      front_axle.py, against the model's prediction before the correction), on the steps where the
       observer corrects toward the front wheels. The core keeps only the posterior V^ = V^- + k1 (V_front - V^-),
       so V_front - V^- = (V_front - V^) / (1 - k1). A-priori, not posterior: the posterior residual shrinks with
       the observer gain whatever the model, while the one-step prediction error is what a well-tuned observer
@@ -74,20 +78,16 @@ def _run_traction(core: Any, steps: Sequence[SyncedStep]) -> tuple[list[Any], di
     speed_innovation = np.full(n, NAN)
     force_residual = np.full(n, NAN)
     estimates = []
-    initialised = False
-    for i, s in enumerate(steps):
-        feedback, wheels, imu = s.inputs
-        estimate = step(feedback, wheels, imu)
+    for i, (s, previous_lateral) in enumerate(zip(steps, lateral, strict=True)):
+        feedback, wheels, imu, driver = s.inputs
+        estimate = step(feedback, wheels, imu, driver, previous_lateral)
         estimates.append(estimate)
         if not estimate.valid:
             continue
         speed = estimate.vehicle_speed
-        # the first valid step initialises the observer at the front wheels (no correction, no innovation)
-        if initialised and core.front_wheels_reliable and (wheels.front_left != 0.0 or wheels.front_right != 0.0):
-            front = vehicle_speed_from_wheels(wheels, wheel_radius=p.wheel_radius, yaw_rate=imu.yaw_rate,
-                                              wheelbase=p.wheelbase)
+        front = core.front_speed  # NaN unless the observer corrected toward the front wheels in this step
+        if front == front:
             speed_innovation[i] = (front - speed) / (1.0 - k1)
-        initialised = True
         resistance = resistance_from_coefficients(speed, aero=aero, rolling=rolling,
                                                   speed_band=p.resistance_speed_band)
         force = estimate.drive_force_left + estimate.drive_force_right

@@ -43,8 +43,9 @@ GRAPH: tuple[NodeSpec, ...] = (
     NodeSpec("edtsc_plant", "plant_node", (T.VOLTAGE.name,),
              (T.CLOCK.name, T.IMU.name, T.WHEELS.name, T.MOTOR_FEEDBACK.name, T.DRIVER.name, T.GROUND_TRUTH.name,
               T.STEP_TIMING.name)),
-    NodeSpec("edtsc_estimators", "torque_observer_node", (T.MOTOR_FEEDBACK.name, T.WHEELS.name, T.IMU.name),
-             (T.TRACTION.name,)),
+    # the torque observer also takes the lateral estimate of the previous step (torque_observer.lateral_input)
+    NodeSpec("edtsc_estimators", "torque_observer_node",
+             (T.MOTOR_FEEDBACK.name, T.WHEELS.name, T.IMU.name, T.DRIVER.name, T.LATERAL.name), (T.TRACTION.name,)),
     NodeSpec("edtsc_estimators", "lateral_estimator_node",
              (T.IMU.name, T.DRIVER.name, T.WHEELS.name, T.MOTOR_FEEDBACK.name), (T.LATERAL.name,)),
     NodeSpec("edtsc_control", "yaw_controller_node", (T.IMU.name, T.DRIVER.name, T.WHEELS.name, T.LATERAL.name),
@@ -70,13 +71,16 @@ def executable_path(package: str, executable: str) -> Path:
     return path
 
 
-def expected_endpoints() -> dict[str, tuple[int, int]]:
-    """Topic -> (publishers, subscriptions) the complete graph has, derived from GRAPH."""
+def expected_endpoints(*, lateral_input: bool = True) -> dict[str, tuple[int, int]]:
+    """Topic -> (publishers, subscriptions) the complete graph has, derived from GRAPH; ``lateral_input`` false
+    (torque_observer.lateral_input): the torque observer does not subscribe to the lateral estimate."""
     counts: dict[str, list[int]] = {}
     for spec in GRAPH:
         for name in spec.publishes:
             counts.setdefault(name, [0, 0])[0] += 1
         for name in spec.subscribes:
+            if name == T.LATERAL.name and spec.executable == "torque_observer_node" and not lateral_input:
+                continue
             counts.setdefault(name, [0, 0])[1] += 1
     # /diagnostics has several publishers that only show up once they publish; not a start condition
     counts.pop(T.DIAGNOSTICS.name, None)
@@ -181,7 +185,9 @@ def _run_graph(config: Config, *, domain_id: int, out: Path, progress: Callable[
                                                               start_new_session=True,
                                                               preexec_fn=_child_setup(spec.executable, batch=lockstep))
         steps, run_wall = _supervise(processes, logs, domain_id=domain_id, progress=progress,
-                                     match_timeout=match_timeout, end_timeout=end_timeout)
+                                     match_timeout=match_timeout, end_timeout=end_timeout,
+                                     expected=expected_endpoints(
+                                         lateral_input=bool(config["torque_observer.lateral_input"].value)))
     except BaseException:  # Ctrl-C included: every node gets SIGINT, the recorder closes its bag
         _stop_all(processes)
         raise
@@ -197,7 +203,7 @@ def _run_graph(config: Config, *, domain_id: int, out: Path, progress: Callable[
                      setup_time=time.perf_counter() - started - run_wall)
 
 
-def _supervise(processes, logs, *, domain_id, progress, match_timeout, end_timeout) -> tuple[int, float]:
+def _supervise(processes, logs, *, domain_id, progress, match_timeout, end_timeout, expected) -> tuple[int, float]:
     """Wait for the graph to match, release the plant, show progress, wait for the plant and the recorder to end.
     Returns (steps run, wall time of the run proper)."""
     import rclpy
@@ -236,7 +242,6 @@ def _supervise(processes, logs, *, domain_id, progress, match_timeout, end_timeo
     node.create_subscription(UInt64, T.DONE, on_done, LATCHED_QOS)
     start_pub = node.create_publisher(UInt64, T.START, LATCHED_QOS)
     try:
-        expected = expected_endpoints()
         deadline = time.monotonic() + match_timeout
         while True:
             _check_alive(processes, logs, allow=())

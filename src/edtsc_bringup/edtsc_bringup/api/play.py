@@ -15,9 +15,11 @@ what to wait for); :mod:`edtsc_bringup.player_node` publishes it.
   DDS discovery takes from a few hundred ms to seconds here, and a node matching after the player has exited
   would get nothing.
 - ``--lockstep``: as fast as the estimator nodes keep up. An estimator takes part when every one of its inputs is
-  played (torque observer: feedback, wheels, imu; lateral estimator: + driver); its output topic is then not
-  played but waited for. The player knows from the bag which batch completes which step (the nodes' own
-  synchronisation by header stamp, :func:`edtsc_bringup.api.bagdata.synchronize`), and publishes batch b+1 only
+  played (torque observer and lateral estimator alike: feedback, wheels, imu, driver); its output topic is then
+  not played but waited for (the torque observer also takes the lateral estimator's output of the previous step,
+  which the lateral node has published before the player moves on). The player knows from the bag which batch
+  completes which step (the nodes' own synchronisation by header stamp,
+  :func:`edtsc_bringup.api.bagdata.synchronize`), and publishes batch b+1 only
   once every taking-part node has published its estimate of each step batch b completed (matched by stamp).
   Before the first batch it waits (up to ``--wait`` s) until those nodes publish their outputs and subscribe to
   the played inputs. Reliable, transient-local queues, 1000 deep (the nodes' STEP_QOS): no message is dropped,
@@ -123,7 +125,7 @@ def build_schedule(options: PlayOptions) -> Schedule:
                 inputs[out_topic] = tuple(ROLES[name].name for name in io.inputs)
         if not outputs:
             raise ParameterError("--lockstep: the played topics hold all inputs of no estimator (torque observer: "
-                                 "feedback, wheels, imu; lateral estimator: imu, driver, wheels, feedback)")
+                                 "feedback, wheels, imu, driver; lateral estimator: imu, driver, wheels, feedback)")
         for t in list(chosen):
             if published_as.get(t, t) in outputs:
                 if options.topics is not None:

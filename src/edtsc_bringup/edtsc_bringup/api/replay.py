@@ -36,9 +36,11 @@ from typing import Any
 from edtsc_bringup.api.bagdata import (
     AtomicBagWriter,
     RecordedBag,
+    Stream,
     SyncedStep,
     bag_custom_data,
     load_bag,
+    previous_step_values,
     synchronize,
 )
 from edtsc_bringup.api.estimation import EstimatorRun, build_core, run_estimator
@@ -133,7 +135,8 @@ def prepare(bag: Path, *, estimator: str, topic_map: TopicMap, copy: bool = Fals
     for io in selected:
         for name in io.inputs:
             needed.setdefault(name, f"the {io.name} estimator ({NODE_NAMES[io.name]})")
-    optional = ["ground_truth", "driver", *(io.output for io in selected)]
+    optional = ["ground_truth", "driver", *(io.output for io in selected),
+                *(name for io in selected for name in io.previous)]
     recorded = load_bag(bag, topic_map=topic_map, needed=needed, optional=optional, copy=copy)
     steps = {io.name: synchronize(recorded.streams, io.inputs) for io in selected}
     for io in selected:
@@ -160,14 +163,35 @@ def validate_values(prepared: Prepared, values: Mapping[str, Any]) -> None:
 
 
 def evaluate(prepared: Prepared, values: Mapping[str, Any]) -> Evaluation:
+    """Run the selected estimators. A previous-step input (the torque observer's lateral estimate of step k-1)
+    comes from this replay's own run of that estimator when it is selected too (so a changed lateral parameter
+    reaches the traction estimate, as in the graph), else from the bag's recorded one (None if not recorded)."""
     started = time.perf_counter()
-    runs = {io.name: run_estimator(io, prepared.steps[io.name], values) for io in prepared.estimators}
+    runs: dict[str, EstimatorRun] = {}
+    # upstream first: an estimator whose output another one takes from the previous step
+    order = sorted(prepared.estimators, key=lambda io: any(
+        other.output in io.previous for other in prepared.estimators if other is not io))
+    for io in order:
+        steps = prepared.steps[io.name]
+        previous = {}
+        for name in io.previous:
+            source = next((runs[o.name] for o in prepared.estimators if o.output == name and o.name in runs), None)
+            previous[name] = previous_step_values(steps, source_stream(prepared, name, source))
+        runs[io.name] = run_estimator(io, steps, values, previous=previous)
+    runs = {io.name: runs[io.name] for io in prepared.estimators}
     seconds = time.perf_counter() - started
     accuracy = accuracy_metrics(prepared.truth, runs) if prepared.truth is not None else None
     consistency = consistency_metrics(runs)
     return Evaluation(runs=runs, accuracy=accuracy, consistency=consistency,
                       score=score(estimators=prepared.names, accuracy=accuracy, consistency=consistency),
                       seconds=seconds)
+
+
+def source_stream(prepared: Prepared, name: str, run: EstimatorRun | None) -> Stream | None:
+    """A previous-step input as a Stream: a replayed run's estimates on its own stamps, or the bag's recording."""
+    if run is not None:
+        return Stream(topic=name, log_ns=list(run.log_ns), stamps=run.stamps.tolist(), values=list(run.estimates))
+    return prepared.bag.streams.get(name)
 
 
 # --- reproduction ---------------------------------------------------------------------------------------------

@@ -14,8 +14,9 @@ NAME                    default topic               type
 ``lateral``             ``/estimation/lateral``     edtsc_msgs/msg/LateralEstimate (lateral estimator output)
 ======================  ==========================  ==================================================
 
-The estimator inputs are those of the nodes (``torque_observer_node``: feedback, wheels, imu;
-``lateral_estimator_node``: imu, driver, wheels, feedback), in the order the cores' ``step`` takes them.
+The estimator inputs are those of the nodes (``torque_observer_node``: feedback, wheels, imu, driver, and the
+lateral estimate of the previous step; ``lateral_estimator_node``: imu, driver, wheels, feedback), in the order
+the cores' ``step`` takes them.
 """
 
 from __future__ import annotations
@@ -40,16 +41,19 @@ ROLES: dict[str, Topic] = {
 
 @dataclass(frozen=True)
 class EstimatorIO:
-    """One estimator core as its node sees it: input NAMEs in ``step`` order, output NAME, config prefix."""
+    """One estimator core as its node sees it: input NAMEs in ``step`` order, output NAME, config prefix, and the
+    NAMEs of its previous-step inputs (after the others in ``step``; optional in a bag)."""
 
     name: str
     inputs: tuple[str, ...]
     output: str
     prefix: str
+    previous: tuple[str, ...] = ()
 
 
 ESTIMATORS: dict[str, EstimatorIO] = {
-    "traction": EstimatorIO("traction", ("feedback", "wheels", "imu"), "traction", "torque_observer"),
+    "traction": EstimatorIO("traction", ("feedback", "wheels", "imu", "driver"), "traction", "torque_observer",
+                            previous=("lateral",)),
     "lateral": EstimatorIO("lateral", ("imu", "driver", "wheels", "feedback"), "lateral", "lateral_estimator"),
 }
 ESTIMATOR_CHOICES = ("traction", "lateral", "all")
