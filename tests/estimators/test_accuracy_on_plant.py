@@ -55,7 +55,7 @@ def test_mu_jump_stiffnesses_reconverge_within_two_seconds_and_the_body_slip_fol
     car uses 40 % of the grip, after it 80-100 % (the front axle saturates), where the paper's linear-tyre RLS is
     gated off and the road-friction EKF (friction.py) takes over. Every cornering sample from 2 s after the first
     wheel meets the step has both stiffnesses within 10 % of the plant's B C mu Fz (measured: 4.2 % front, 4.0 %
-    rear), so do those from 2 s into the turn up to the step (2.2 %, 1.6 %); the body slip RMS error from the step
+    rear), so do those from 2 s into the turn up to the step (0.5 %, 1.6 %); the body slip RMS error from the step
     on is below 0.5 deg, the issue's dlc100 figure (measured 0.23 deg; the paper's estimator alone: 2.2 deg)."""
     run = run_open_loop("mu_jump")
     assert run.valid.all()

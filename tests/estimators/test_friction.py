@@ -56,6 +56,27 @@ def test_nominal_shape_equals_the_plants_magic_formula_for_the_same_coefficients
             assert tyre.lateral(tan_alpha, kappa)[0] == pytest.approx(fy, abs=1e-12)
 
 
+def test_secant_ratio_is_the_plants_lateral_force_over_the_linear_one():
+    """secant_ratio(tan alpha, kappa) = Fy / (B C D tan alpha) of edtsc_plant.tyre's combined-slip force (to 1e-12;
+    at tan alpha = 0 the limit, from tan alpha = 1e-9); even in both slips, 1 at zero slip, in (0, 1]. The figures
+    behind lateral.py's use: the linear gate's 0.015 rad gives 0.933 (the 93 % of config/estimators.yaml), and the
+    dlc100 rear operating point, ~0.9 deg (0.0157 rad) with 0.4-1.9 % drive slip, 0.923-0.854."""
+    tyre = _rear()
+    by = peak_argument(1.35, 0.1) / math.tan(0.11)
+    bx = peak_argument(1.65, 0.1) / 0.12
+    for tan_alpha in (-0.2, -0.05, 1e-9, 0.004, 0.0157, 0.11, 0.3):
+        for kappa in (0.0, 0.004, 0.019, -0.05, 0.15):
+            _, fy = combined_slip_forces(kappa, tan_alpha, 1.0, bx, 1.65, 0.1, 0.12, by, 1.35, 0.1, math.tan(0.11))
+            ratio = tyre.secant_ratio(tan_alpha, kappa)
+            assert ratio == pytest.approx(fy / (by * 1.35 * tan_alpha), rel=1e-9, abs=1e-12)
+            assert 0.0 < ratio <= 1.0
+            assert tyre.secant_ratio(-tan_alpha, -kappa) == ratio
+    assert tyre.secant_ratio(0.0, 0.0) == 1.0
+    assert tyre.secant_ratio(0.015, 0.0) == pytest.approx(0.933, abs=0.0005)
+    assert tyre.secant_ratio(0.0157, 0.004) == pytest.approx(0.923, abs=0.0005)
+    assert tyre.secant_ratio(0.0157, 0.019) == pytest.approx(0.854, abs=0.0005)
+
+
 @pytest.mark.parametrize("kappa", [0.0, 0.03, -0.08])
 @pytest.mark.parametrize("tan_alpha", [-0.09, 0.004, 0.05, 0.2])
 def test_slope_and_secant_of_the_combined_slip_curve(tan_alpha, kappa):

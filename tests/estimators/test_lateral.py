@@ -11,9 +11,10 @@ import pytest
 from estimator_bicycle_model import IZ, LF, LR, M, simulate, slalom, with_noise
 from scipy import integrate
 
-from edtsc_common.config import Entry
+from edtsc_common.config import Entry, load_config
 from edtsc_common.errors import ParameterError
-from edtsc_common.signals import DriverInput, ImuReading, LateralEstimate, MotorFeedback, WheelSpeeds
+from edtsc_common.signals import DriverInput, ImuReading, LateralEstimate, MotorFeedback, MotorVoltage, WheelSpeeds
+from edtsc_estimators.factory import make_lateral_estimator
 from edtsc_estimators.lateral import (
     BodySlipObserver,
     CorneringStiffnessRLS,
@@ -23,6 +24,8 @@ from edtsc_estimators.lateral import (
     observer_gain,
 )
 from edtsc_estimators.params import LateralEstimatorParams
+from edtsc_plant.params import load_plant_params
+from edtsc_plant.simulator import PlantSimulator
 
 DT = 0.005
 WHEELBASE, TRACK, RADIUS = LF + LR, 1.2, 0.23
@@ -257,9 +260,15 @@ def slalom_run():
 
 def _synthetic_params(params, cf0, cr0):
     """The estimator's model set to the synthetic car's: no control-step delay between steering and car, no tyre
-    relaxation, no downforce or load transfer (constant stiffnesses)."""
+    relaxation, no downforce or load transfer (constant stiffnesses), and a linear tyre. The observer and eq. 30's
+    regressor scale C by the nominal tyre's secant/linear ratio f(x) / (B C x) (lateral.py); the synthetic car's
+    tyres are linear, so the nominal shape is made as nearly linear as its bounds allow: peak slip angles of
+    0.49 rad (tan 0.535, B = 4.6 /rad), where 1 - ratio ~ (B x)^2 (E/3 + 1/3 + C^2/6) is 0.3 % at the slalom's
+    largest rear slip angle, 0.015 rad (front 0.019 rad: 0.5 %), against 6.7 % with the car's nominal 0.11 rad rear
+    peak (B = 22.1 /rad), which made the true stiffnesses no fixed point (the rear drifted beyond the 2 %)."""
     return dataclasses.replace(params, initial_stiffness_front=cf0, initial_stiffness_rear=cr0, steering_delay_steps=0,
-                               relaxation_length=0.0, downforce_area=0.0, cg_height=0.0)
+                               relaxation_length=0.0, downforce_area=0.0, cg_height=0.0,
+                               tyre_front_lateral_peak_slip_angle=0.49, tyre_rear_lateral_peak_slip_angle=0.49)
 
 
 def _understeer(cf, cr):
@@ -293,6 +302,31 @@ def test_stiffnesses_converge_from_a_wrong_start(lateral_params, slalom_run, sta
     assert out[-1].cornering_stiffness_rear == pytest.approx(24000.0, rel=0.10)
 
 
+def test_observer_model_is_the_nominal_tyres_secant_stiffness_at_the_last_steps_slip(lateral_params, slalom_run):
+    """Beyond the paper: the observer's model stiffnesses are C times the nominal tyre's secant/linear ratio
+    f(x) / (B C x) at the previous step's slip angles (delta - beta^ - l_f gamma / v, l_r gamma / v - beta^; the
+    rear wheels here roll free, kappa ~ 0), so a11 = -2 (C_f r_f + C_r r_r) / (M v) to 1e-9 at every step. With the
+    car's nominal shape (rear peak 0.11 rad) the slalom's slip angles take up to 8 % off the linear stiffness."""
+    params = dataclasses.replace(_synthetic_params(lateral_params, 16000.0, 24000.0),
+                                 tyre_front_lateral_peak_slip_angle=lateral_params.tyre_front_lateral_peak_slip_angle,
+                                 tyre_rear_lateral_peak_slip_angle=lateral_params.tyre_rear_lateral_peak_slip_angle)
+    est = LateralEstimator(params, dt=DT)
+    est.step(*_readings(slalom_run[0], 20.0))
+    smallest = 1.0
+    for last, s in itertools.pairwise(slalom_run):
+        v = est.speed
+        beta = est.observer.slip
+        ratio_f = est.tyre_front.secant_ratio(last.steering - beta - LF * last.yaw_rate / v, 0.0)
+        ratio_r = est.tyre_rear.secant_ratio(LR * last.yaw_rate / v - beta, 0.0)
+        front, rear = est.rls.front, est.rls.rear  # the stiffnesses this step's observer runs on
+        est.step(*_readings(s, 20.0))
+        assert not est.friction_authority
+        a11 = est.observer.matrices["A"][0][0]
+        assert a11 == pytest.approx(-2.0 * (front * ratio_f + rear * ratio_r) / (M * v), rel=1e-9)
+        smallest = min(smallest, ratio_f, ratio_r)
+    assert 0.90 < smallest < 0.95  # measured 0.921
+
+
 def test_friction_path_keeps_out_of_the_linear_region(lateral_params, slalom_run):
     """In the linear-tyre slalom (the synthetic car's stiffnesses are not the nominal tyre's B C mu Fz at any single
     mu) the friction EKF runs but never takes over: the RLS is in charge there."""
@@ -303,6 +337,34 @@ def test_friction_path_keeps_out_of_the_linear_region(lateral_params, slalom_run
         authority.append(est.friction_authority)
     assert est.friction.p_mm < lateral_params.friction_initial_variance  # it did update
     assert not any(authority)
+
+
+def test_friction_path_hands_its_certainty_to_the_rls_with_the_stiffness():
+    """When the friction path writes mu B C Fz_static / 2 into theta (mu_jump, open loop: steady cornering on the
+    wet road at 80-100 % of the grip), it also writes the variances P_mu (B C Fz_static / 2)^2, bounded to
+    [variance_min, variance_max]: the RLS resumes from the friction path's figure with its certainty (module
+    docstring: without it, one marginal RLS sample on track moved C_r 13 % low)."""
+    values = load_config(scenario="mu_jump", overrides={}).values_dict()
+    plant = PlantSimulator(load_plant_params(values), seed=1)
+    est = make_lateral_estimator(values)
+    p = est.params
+    gravity_load = p.vehicle_mass * p.gravity / est.wheelbase
+    per_mu = (0.5 * est.tyre_front.cornering_coefficient * gravity_load * p.cg_to_rear_axle,
+              0.5 * est.tyre_rear.cornering_coefficient * gravity_load * p.cg_to_front_axle)
+    written = 0
+    while not plant.finished:
+        imu, wheels, feedback = plant.sensors()
+        driver = plant.driver_input()
+        before = (est.rls.front, est.rls.rear)
+        out = est.step(imu, driver, wheels, feedback)
+        if est.friction_authority and not out.rls_updated and (est.rls.front, est.rls.rear) != before:
+            written += 1
+            for variance, factor in ((est.rls.variance_front, per_mu[0]), (est.rls.variance_rear, per_mu[1])):
+                expected = min(max(est.friction.p_mm * factor * factor, p.variance_min), p.variance_max)
+                assert variance == pytest.approx(expected, rel=1e-12)
+            assert est.rls.front == pytest.approx(est.friction.mu * per_mu[0], rel=1e-12)
+        plant.step(MotorVoltage(driver.voltage_demand, driver.voltage_demand))
+    assert written > 500  # measured 953 steps (4.8 s) of quasi-steady limit cornering
 
 
 def test_no_update_on_a_straight(lateral_params):

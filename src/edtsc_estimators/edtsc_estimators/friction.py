@@ -40,7 +40,9 @@ geometry) seen through the tyre's slope, so a linear-region axle says little abo
 mu is projected onto [friction_min, friction_max], beta_m onto +-0.5 rad, the variances onto [floor, initial value].
 What it delivers (lateral.py): the linearised per-tyre stiffness mu B C Fz / 2 (axle mean, the plant's ground
 truth definition), and the secant stiffness mu Phi / (2 tan alpha) of the operating point, which is the stiffness
-the observer's linear model needs to reproduce the axle force there.
+the observer's linear model needs to reproduce the axle force there. NominalTyre.secant_ratio gives the same
+secant over the linearised stiffness for the RLS's own operating point (g / (B C tan alpha), independent of mu),
+with which lateral.py's observer and eq. 30's regressor model the tyre's non-linearity inside the linear gate.
 """
 
 from __future__ import annotations
@@ -69,7 +71,7 @@ class NominalTyre:
     """The estimator's nominal lateral tyre shape of one axle (the plant's tyre.* keys, mirrored in
     config/estimators.yaml): B, C, E of the lateral MF and the peak slips tan(alpha*), kappa*."""
 
-    __slots__ = ("b", "c", "cornering_coefficient", "e", "peak_kappa", "peak_tan")
+    __slots__ = ("_kappa_to_tan", "_linear_x2", "b", "c", "cornering_coefficient", "e", "peak_kappa", "peak_tan")
 
     def __init__(self, *, peak_slip_angle: float, shape: float, curvature: float, longitudinal_peak_slip: float):
         self.peak_tan = math.tan(peak_slip_angle)
@@ -78,6 +80,8 @@ class NominalTyre:
         self.e = curvature
         self.peak_kappa = longitudinal_peak_slip
         self.cornering_coefficient = self.b * self.c  # B C [1/rad]: dFy/dalpha at 0, per unit of mu Fz
+        self._kappa_to_tan = self.peak_tan / longitudinal_peak_slip  # kappa -> its equivalent lateral slip
+        self._linear_x2 = (_LINEAR_LIMIT * self.peak_tan) ** 2  # (rho tan(alpha*))^2 at rho = _LINEAR_LIMIT
 
     def pure(self, x: float) -> tuple[float, float]:
         """(f(x), df/dx) of the normalised pure-slip MF at lateral slip x = tan(alpha) [-]."""
@@ -109,6 +113,22 @@ class NominalTyre:
         secant = math.sin(angle) / x  # g / tan(alpha) = f(rho tan alpha*) / (rho tan alpha*)
         cos2 = sy * sy / rho2
         return secant * tan_alpha, df * cos2 + secant * (1.0 - cos2), secant
+
+    def secant_ratio(self, tan_alpha: float, kappa: float) -> float:
+        """g / (B C tan(alpha)) [-]: the lateral secant stiffness over the linearised one, under combined slip.
+
+        With the normalised-slip method g / tan(alpha) = f(x) / x at the combined slip level
+        x = rho tan(alpha*) = sqrt(tan(alpha)^2 + (kappa tan(alpha*) / kappa*)^2) (module docstring), so the ratio
+        is f(x) / (B C x): one MF evaluation, even in both slips, 1 at zero slip and independent of mu (B does not
+        depend on it). It is in (0, 1]: for 1 < C < 2, C atan(.) < pi keeps f > 0. Only the MF value is needed (no
+        slope), hence not :meth:`lateral`: this runs three times per control step (lateral.py), 0.25 us each."""
+        scaled = kappa * self._kappa_to_tan
+        x2 = tan_alpha * tan_alpha + scaled * scaled
+        if x2 < self._linear_x2:
+            return 1.0
+        x = math.sqrt(x2)
+        bx = self.b * x
+        return math.sin(self.c * math.atan(bx - self.e * (bx - math.atan(bx)))) / (self.cornering_coefficient * x)
 
 
 class FrictionEKF:

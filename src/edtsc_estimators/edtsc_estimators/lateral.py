@@ -60,6 +60,21 @@ Beyond the paper (each tuned on the plant's scenarios; the figures are in config
   n = Fz(t)/Fz_static of each axle (:meth:`_load_factors`),
   i.e. eq. 30's regressor times n; the observer and the output use theta n, the stiffness at the current load.
   With downforce_area = cg_height = 0, n = 1 and this is the paper's RLS.
+- Secant stiffness of the nominal tyre: the real tyre's force is below C alpha well inside the RLS's linear gate
+  (magic formula, and combined slip on the driven rear axle: NominalTyre.secant_ratio, r = f(x) / (B C x) at the
+  combined slip x = sqrt(tan^2 alpha + (kappa tan alpha* / kappa*)^2); rear r = 0.933 at 0.015 rad, 0.854 at
+  0.9 deg with 1.9 % drive slip). The observer runs on r C per axle (at the previous step's slip angles, rear wheels
+  weighted by their loads) and eq. 30's regressor is xi r, so the force model is the tyre's secant one while theta
+  stays the linearised stiffness (the excitation gate's |xi| / (2 n) below is then r |alpha|). Why: on dlc100
+  (100 km/h lane change) the rear runs at ~0.9 deg with 0.4-1.9 % drive slip, where the force is 4-7 % below
+  C alpha: the linear observer put |beta^| 15 % low (median), the rear regressor read 9 % small and C_r drifted to
+  +8-10 % (sensor seeds 1-6: 9.8, 8.0, 10.1, 9.8, 9.8, 9.6 % worst error from 2 s into the cornering; beta RMS
+  0.049 deg at seed 1). With it: 5.9, 3.8, 5.8, 5.6, 6.0, 5.8 % (beta RMS 0.024 deg).
+  Both halves are needed (measured with r at the relaxed slip angles): the regressor's ratio alone gives 18.5-21.4 %
+  (the low beta^ is then uncorrected), the observer's alone 7.1-9.3 %. The other scenarios (seed 1, max error / beta
+  RMS): dlc40 2.0 -> 3.6 % / 0.048 -> 0.029 deg (seeds 1-6 worst 9.8 -> 9.0 %), track 6.5 -> 7.1 % / 0.086 -> 0.064
+  deg, skidpad 5.1 % both / 0.070 -> 0.068 deg, sine_dwell beta RMS 0.086 -> 0.088 deg, mu_jump unchanged (wet
+  4.1 %). With a linear nominal shape (peak slip angles -> large) r = 1: the paper's RLS.
 - Relaxation: the measured forces lag the slip angle by the tyre's relaxation length, sigma / v; the regressor gets
   the same first-order lag, so a fast turn-in does not read as a soft tyre.
 - Forgetting factor rho (Gamma <- Gamma/rho before each update, memory T/(1 - rho)); the diagonal of Gamma bounded
@@ -81,8 +96,9 @@ Beyond the paper (each tuned on the plant's scenarios; the figures are in config
   beyond the RLS's linear region (|F[Y]| > 2 C linear_slip_angle), it has authority: the observer's next step uses
   the secant stiffnesses mu Phi / (2 tan alpha) of the operating point, the stiffness that reproduces the saturating
   axle force in its linear model, and, in quasi-steady operation (|F[dgamma/dt]| < friction_steady_yaw_acceleration),
-  theta is set to the linearised mu B C Fz_static / 2 per tyre (so the output is mu B C Fz / 2 and the RLS resumes
-  from it in the linear region). Quasi-steady only, because the EKF's measurement model is the static tyre curve of
+  theta is set to the linearised mu B C Fz_static / 2 per tyre and its variance to P_mu (B C Fz_static / 2)^2 (so
+  the output is mu B C Fz / 2 and the RLS resumes from it, with the friction path's certainty, in the linear
+  region). Quasi-steady only, because the EKF's measurement model is the static tyre curve of
   the filtered slip angles, mu Phi(F[alpha]), against the filtered force F[Fy(alpha)]: F(s) and the concave tyre
   curve commute only while alpha changes slowly against F(s) and the relaxation lag, and in a fast unwind from the
   limit F[Fy(alpha)] < Fy(F[alpha]) reads as low friction (skidpad exit: mu 0.96 -> 0.88 within 60 ms at
@@ -428,6 +444,7 @@ class LateralEstimator:
         self._steps_since_start = 0
         self._steps_since_secant_model = 0  # observer steps since it last ran on the secant stiffnesses
         self._xi_front_relaxed = self._xi_rear_relaxed = 0.0  # eq. 30 regressors through the relaxation lag
+        self._secant_ratio_front = self._secant_ratio_rear = 1.0  # nominal secant / linear stiffness [-]
         self._steering_history.clear()
         self._straight_steps = 0
         self._straight_window: deque[tuple[float, float]] = deque()
@@ -467,6 +484,23 @@ class LateralEstimator:
         self.load_factor_front = front = max(front, 0.05)
         self.load_factor_rear = rear = max(rear, 0.05)
         return front, rear
+
+    def _secant_ratios(
+        self, slip_front: float, slip_rear: float, ay_f: float, load_r: float, kappa_left: float, kappa_right: float
+    ) -> tuple[float, float]:
+        """Secant over linearised stiffness of the nominal tyre (NominalTyre.secant_ratio), front and rear [-], at
+        the axle slip angles slip_front, slip_rear [rad] (taken as tan(alpha)): the front in pure slip (free
+        rolling), the rear under combined slip with the rear wheels' ISO slip ratios kappa_left, kappa_right [-],
+        weighted by the wheel loads (the axle's secant force is the sum of the wheels' Fz_i g_i; the lateral load
+        transfer as in :meth:`_friction_step`, from the filtered a_y [m/s^2] and the rear load factor)."""
+        ratio_f = self.tyre_front.secant_ratio(slip_front, 0.0)
+        rear = self.tyre_rear
+        ratio_left = rear.secant_ratio(slip_rear, kappa_left)
+        ratio_right = rear.secant_ratio(slip_rear, kappa_right)
+        # lateral load transfer over half the rear axle load: a_y > 0 (left turn) loads the right wheel
+        shift = self._rear_lateral_transfer_per_accel * ay_f / (0.5 * load_r * self._static_load_rear)
+        shift = 1.0 if shift > 1.0 else (-1.0 if shift < -1.0 else shift)
+        return ratio_f, 0.5 * (ratio_left + ratio_right + shift * (ratio_right - ratio_left))
 
     def _applied_steering(self, command: float) -> float:
         """The road-wheel angle behind this step's measurements [rad]: the driver's command delta_k acts from t_k
@@ -527,9 +561,9 @@ class LateralEstimator:
         )
 
     def _friction_step(
-        self, excited: bool, beta: float, delta: float, yaw_rate: float, v: float, speed: float, ay_f: float,
-        force_f: float, force_r: float, load_f: float, load_r: float, wheels: WheelSpeeds, half_track_yaw: float,
-        relax: float, beyond_linear: bool, gamma_dot_f: float,
+        self, excited: bool, beta: float, delta: float, yaw_rate: float, v: float, ay_f: float, force_f: float,
+        force_r: float, load_f: float, load_r: float, kappa_left: float, kappa_right: float, relax: float,
+        beyond_linear: bool, gamma_dot_f: float,
     ) -> None:
         """The road-friction EKF (friction.py) and its hand-over with the RLS (beyond the paper).
 
@@ -543,9 +577,10 @@ class LateralEstimator:
         criterion). Then the observer's next step uses the secant stiffnesses, and, while the yaw motion is
         quasi-steady (|F[dgamma/dt]| < friction_steady_yaw_acceleration, where the static tyre curve of the
         filtered slip angles matches the filtered forces; module docstring), the RLS states are set to the
-        linearised stiffness mu B C Fz / 2 at static load (the output, theta times the load factor, is then the
-        friction path's figure, and the RLS resumes from it when the car is back in the linear region). In a fast
-        transient theta keeps the last quasi-steady figure.
+        linearised stiffness mu B C Fz / 2 at static load and its variance P_mu (B C Fz / 2)^2 (the output, theta
+        times the load factor, is then the friction path's figure, and the RLS resumes from it when the car is back
+        in the linear region). In a fast transient theta keeps the last quasi-steady figure.
+        kappa_left, kappa_right: the rear ISO slip ratios [-] (step()).
         """
         p = self.params
         filters = self._friction_filters
@@ -554,12 +589,9 @@ class LateralEstimator:
         self._slip_rear_relaxed += relax * (p.cg_to_rear_axle * yaw_rate / v - self._slip_rear_relaxed)
         slip_front = filters[0].update(self._slip_front_relaxed)
         slip_rear = filters[1].update(self._slip_rear_relaxed)
-        # rear ISO slip ratios (omega r - V_x) / |V_x| of the two rear wheels, V_x = v -/+ gamma t / 2
-        ground_left = speed - half_track_yaw
-        ground_right = speed + half_track_yaw
-        r = p.wheel_radius
-        kappa_left = filters[2].update((r * wheels.rear_left - ground_left) / max(abs(ground_left), p.min_speed))
-        kappa_right = filters[3].update((r * wheels.rear_right - ground_right) / max(abs(ground_right), p.min_speed))
+        # the rear ISO slip ratios (step()) through F(s)
+        kappa_left = filters[2].update(kappa_left)
+        kappa_right = filters[3].update(kappa_right)
         ekf = self.friction
         ekf.predict(ay_f / v - self._filters[1].output)  # dbeta/dt = a_y / v - gamma, through F(s)
         if not excited:
@@ -585,6 +617,19 @@ class LateralEstimator:
             rear = mu * self._linear_rear_per_mu
             rls.front = c_min if front < c_min else (c_max if front > c_max else front)
             rls.rear = c_min if rear < c_min else (c_max if rear > c_max else rear)
+            # and their variances: P_mu mapped through the same factor, so the RLS resumes from this figure with
+            # the friction path's certainty, not with the variance it had before. Track (sensor seeds 2-4, with the
+            # secant observer model) without it: the rear RLS, rarely updated there (the spinning rear wheels close
+            # its slip-ratio gate), still had sqrt(Gamma) = 3700 N/rad; 0.6 s after a hairpin's unwind the
+            # observer's body slip was still 0.05 deg off, 20 % of the regressor's 0.25 deg rear slip angle, its first
+            # two samples moved C_r 13-25 % low, and it stayed there: 80 % of the cornering samples within 10 % (test
+            # bound 90 %). With it 100 % (max 6.5-8.3 %, seeds 1-4); skidpad, mu_jump unchanged.
+            v_min, v_max = p.variance_min, p.variance_max
+            p_mm = ekf.p_mm
+            front = p_mm * self._linear_front_per_mu * self._linear_front_per_mu
+            rear = p_mm * self._linear_rear_per_mu * self._linear_rear_per_mu
+            rls.variance_front = v_min if front < v_min else (v_max if front > v_max else front)
+            rls.variance_rear = v_min if rear < v_min else (v_max if rear > v_max else rear)
 
     def step(
         self, imu: ImuReading, driver: DriverInput, wheels: WheelSpeeds, feedback: MotorFeedback
@@ -632,7 +677,13 @@ class LateralEstimator:
                 # the slower of lambda_1 and F(s)) after the last step on this model.
                 self._steps_since_secant_model = 0
             else:
-                observer.set_model(front=stiffness_f, rear=stiffness_r, speed=speed)
+                # C times the nominal tyre's secant/linear ratio at the last step's slip (module docstring): the
+                # force the tyre gives at that slip, not the linear C alpha (dlc100: rear at ~0.9 deg with 0.4-1.9 %
+                # drive slip, 4-7 % below C alpha, which put |beta^| 15 % low)
+                observer.set_model(
+                    front=stiffness_f * self._secant_ratio_front, rear=stiffness_r * self._secant_ratio_rear,
+                    speed=speed,
+                )
             observer.predict(steering_angle=delta, yaw_moment=yaw_moment)
             beta, _ = observer.update(yaw_rate=yaw_rate, lateral_acceleration=ay)
             v = speed
@@ -656,14 +707,32 @@ class LateralEstimator:
         xi_front_now = -2.0 * (beta + lf * yaw_rate / v - delta) * cos_delta
         self._xi_front_relaxed += relax * (xi_front_now - self._xi_front_relaxed)
         self._xi_rear_relaxed += relax * (-2.0 * (beta - lr * yaw_rate / v) - self._xi_rear_relaxed)
-        xi_f = f_xi_f.update(self._xi_front_relaxed * load_f)
-        xi_r = f_xi_r.update(self._xi_rear_relaxed * load_r)
+        # rear ISO slip ratios (omega r - V_x) / |V_x| of the two rear wheels, V_x = v -/+ gamma t / 2
+        half_track_yaw = 0.5 * p.track_width * yaw_rate
+        r = p.wheel_radius
+        ground_left = speed - half_track_yaw
+        ground_right = speed + half_track_yaw
+        kappa_left = (r * wheels.rear_left - ground_left) / max(abs(ground_left), p.min_speed)
+        kappa_right = (r * wheels.rear_right - ground_right) / max(abs(ground_right), p.min_speed)
+        # The regressors times the nominal tyre's secant/linear ratio (module docstring), so that theta stays the
+        # linearised stiffness while the force is the secant one: at this step's slip angles (beta^_k), also the
+        # observer's for the next step. Not at the relaxed ones, although the force follows those: the observer
+        # has no relaxation lag, and its model at the current slip gave the smaller body-slip error (sine_dwell
+        # beta RMS 0.088 against 0.092 deg) with the same stiffness figures (dlc100 seeds 1-6 within 0.1 %, dlc40
+        # seeds 1-4 worst 9.0 % both). One evaluation serves both; the step costs 2 us more with it (the bench's
+        # slalom: 10.2 -> 12.2 us per step, 1.7 us of it the three MF evaluations).
+        ratio_f, ratio_r = self._secant_ratios(
+            delta - beta - lf * yaw_rate / v, lr * yaw_rate / v - beta, ay_f, load_r, kappa_left, kappa_right
+        )
+        self._secant_ratio_front = ratio_f
+        self._secant_ratio_rear = ratio_r
+        xi_f = f_xi_f.update(self._xi_front_relaxed * load_f * ratio_f)
+        xi_r = f_xi_r.update(self._xi_rear_relaxed * load_r * ratio_r)
 
         inertia_term = p.yaw_inertia * gamma_dot_f - nz_f  # I dgamma/dt - N_z [N m], filtered
         force_f = (lr * p.vehicle_mass * ay_f + inertia_term) / wheelbase  # 2 Y_f cos(delta) [N]
         force_r = (lf * p.vehicle_mass * ay_f - inertia_term) / wheelbase  # 2 Y_r [N]
         high = 2.0 * p.linear_slip_angle
-        half_track_yaw = 0.5 * p.track_width * yaw_rate
         excited = self._steps_since_start > self._settle_steps and abs(ay_f) >= p.excitation_lateral_acceleration
         beyond_linear = abs(force_f) > high * stiffness_f or abs(force_r) > high * stiffness_r
         updated = False
@@ -676,7 +745,6 @@ class LateralEstimator:
             # current stiffness, |Y|/(2 C), is small (self-correcting: an underestimated C narrows the gate to the
             # smallest, most linear samples, which raise C; an overestimated one widens it), and for the driven
             # rear axle the longitudinal slip is small too (combined slip lowers the lateral stiffness)
-            r = p.wheel_radius
             kappa_limit = p.linear_slip_ratio
             rear_free = (
                 abs(slip_ratio(r * wheels.rear_left, speed - half_track_yaw, floor=p.min_speed)) <= kappa_limit
@@ -695,8 +763,8 @@ class LateralEstimator:
                 updated = True
 
         self._friction_step(  # beyond the paper (friction.py); the front force in the wheel frame
-            excited, beta, delta, yaw_rate, v, speed, ay_f, force_f / cos_delta, force_r, load_f, load_r, wheels,
-            half_track_yaw, relax, beyond_linear, gamma_dot_f,
+            excited, beta, delta, yaw_rate, v, ay_f, force_f / cos_delta, force_r, load_f, load_r, kappa_left,
+            kappa_right, relax, beyond_linear, gamma_dot_f,
         )
 
         estimate = LateralEstimate(
