@@ -22,6 +22,8 @@ from __future__ import annotations
 
 import math
 
+from edtsc_common.scalar import clamp
+
 
 def turning_radii(steering_angle: float, *, wheelbase: float, track_width: float) -> tuple[float, float, float]:
     """(R, R_l, R_r) [m] of eqs 42-43 in REP 103 signs, signed: positive for a left turn, +inf on a straight.
@@ -44,6 +46,6 @@ def differential_voltages(
     ``delta`` is clipped to +-``max_steering_angle`` first, which keeps tan(delta) finite; within the clip the
     result equals (R_l / R) V_cmd and (R_r / R) V_cmd exactly.
     """
-    delta = min(max(steering_angle, -max_steering_angle), max_steering_angle)
+    delta = clamp(steering_angle, -max_steering_angle, max_steering_angle)
     ratio = 0.5 * track_width * math.tan(delta) / wheelbase  # t / (2 R)
     return voltage_demand * (1.0 - ratio), voltage_demand * (1.0 + ratio)

@@ -49,6 +49,7 @@ import math
 import numpy as np
 from numba import njit
 
+from edtsc_common.scalar import clamp
 from edtsc_control.params import FisParams
 
 SIGNED_LABELS = ("NL", "NS", "Z", "PS", "PL")  # yaw-rate error and V_corr sets, index 0..4
@@ -204,17 +205,17 @@ class MamdaniFis:
 
     def normalise(self, yaw_rate_error: float, slip_left: float, slip_right: float) -> tuple[float, float, float]:
         """Physical inputs (gamma_err [rad/s], lambda_l, lambda_r [-]) -> the clipped normalised FIS inputs."""
-        e = min(max(yaw_rate_error * self._error_scale, -1.0), 1.0)
-        s_left = min(max(slip_left * self._slip_scale, 0.0), 1.0)
-        s_right = min(max(slip_right * self._slip_scale, 0.0), 1.0)
+        e = clamp(yaw_rate_error * self._error_scale, -1.0, 1.0)
+        s_left = clamp(slip_left * self._slip_scale, 0.0, 1.0)
+        s_right = clamp(slip_right * self._slip_scale, 0.0, 1.0)
         return e, s_left, s_right
 
     def evaluate(self, error: float, slip_left: float, slip_right: float) -> tuple[float, float]:
         """(V_corr,l, V_corr,r) [-] for normalised inputs; a non-finite input is a ValueError (callers guard)."""
         if not (math.isfinite(error) and math.isfinite(slip_left) and math.isfinite(slip_right)):
             raise ValueError("MamdaniFis.evaluate: non-finite input")
-        error = min(max(error, -1.0), 1.0)
-        slip_left = min(max(slip_left, 0.0), 1.0)
-        slip_right = min(max(slip_right, 0.0), 1.0)
+        error = clamp(error, -1.0, 1.0)
+        slip_left = clamp(slip_left, 0.0, 1.0)
+        slip_right = clamp(slip_right, 0.0, 1.0)
         return _fis_pair(error, slip_left, slip_right, self._error_sets, self._slip_sets, self._rules_left,
                          self._rules_right, self._output_mf, self._area_weights, self._moment_weights)

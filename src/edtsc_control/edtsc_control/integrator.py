@@ -50,6 +50,7 @@ from __future__ import annotations
 import math
 
 from edtsc_common.run import MODES
+from edtsc_common.scalar import clamp
 from edtsc_common.signals import DriverInput, FisOutput, MotorVoltage, SlipControl, TractionEstimate, YawControl
 from edtsc_control.differential import differential_voltages
 from edtsc_control.fis import MamdaniFis
@@ -151,10 +152,12 @@ class VoltageIntegrator:
                 self.rejected_inputs += 1
         if self._mode != "off":
             # corrections never reverse a motor: at most down to 0 V (zero torque at standstill)
-            left = max(left, min(base_left, 0.0))
-            right = max(right, min(base_right, 0.0))
+            floor_left = 0.0 if base_left > 0.0 else base_left  # min(base, 0), max(v, floor) as conditionals
+            floor_right = 0.0 if base_right > 0.0 else base_right  # (edtsc_common.scalar: 10x cheaper)
+            left = floor_left if floor_left > left else left
+            right = floor_right if floor_right > right else right
         supply = self._supply
-        self.last_command = MotorVoltage(left=min(max(left, -supply), supply), right=min(max(right, -supply), supply))
+        self.last_command = MotorVoltage(left=clamp(left, -supply, supply), right=clamp(right, -supply, supply))
         self.last_fis = FisOutput(
             correction_left=correction_left, correction_right=correction_right, input_yaw_rate_error=error_n,
             input_slip_ratio_left=slip_left_n, input_slip_ratio_right=slip_right_n,

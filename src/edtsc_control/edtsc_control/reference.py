@@ -30,7 +30,8 @@ def steady_state_yaw_rate(
     An oversteering K < 0 has no steady state beyond the critical speed sqrt(-L / K), where L + K v^2 <= 0:
     ``min_denominator`` [m] floors L + K v^2 so the result stays finite and of the steering's sign.
     """
-    return speed * steering_angle / max(wheelbase + stability_factor * speed * speed, min_denominator)
+    denominator = wheelbase + stability_factor * speed * speed
+    return speed * steering_angle / (min_denominator if min_denominator > denominator else denominator)
 
 
 def friction_limited_yaw_rate(speed: float, *, friction_coefficient: float, min_speed: float = 0.1) -> float:
@@ -38,7 +39,8 @@ def friction_limited_yaw_rate(speed: float, *, friction_coefficient: float, min_
 
     ``min_speed`` [m/s] floors v so the bound stays finite at standstill (where it does not bind anyway).
     """
-    return friction_coefficient * GRAVITY / max(abs(speed), min_speed)
+    magnitude = abs(speed)
+    return friction_coefficient * GRAVITY / (min_speed if min_speed > magnitude else magnitude)
 
 
 def lateral_tyre_moment(

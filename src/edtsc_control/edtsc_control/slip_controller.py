@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import math
 
+from edtsc_common.scalar import clamp
 from edtsc_common.signals import DriverInput, SlipControl, TractionEstimate
 from edtsc_control.params import ControlParams, SlipControllerParams
 
@@ -61,13 +62,13 @@ class WheelSlipPid:
         self.derivative = (self._tau * self.derivative - self._kd * (slip - previous)) / (self._tau + self._dt)
         self.previous_slip = slip
         proportional = self._kp * error
-        candidate = min(max(self.integral + self._ki * error * self._dt, -self._limit), 0.0)
+        candidate = clamp(self.integral + self._ki * error * self._dt, -self._limit, 0.0)
         if proportional + candidate + self.derivative < -self._limit and error < 0.0:
             # integrating would push u past -U: advance I only up to the value that puts u on -U (never back)
             self.integral = min(-self._limit - proportional - self.derivative, self.integral)
         else:
             self.integral = candidate
-        self.output = min(max(proportional + self.integral + self.derivative, -self._limit), 0.0)
+        self.output = clamp(proportional + self.integral + self.derivative, -self._limit, 0.0)
         return self.output
 
 

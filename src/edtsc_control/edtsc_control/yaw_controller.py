@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import math
 
+from edtsc_common.scalar import clamp
 from edtsc_common.signals import DriverInput, ImuReading, LateralEstimate, WheelSpeeds, YawControl
 from edtsc_control.params import ControlParams
 from edtsc_control.reference import (
@@ -88,17 +89,17 @@ class YawController:
             cornering_stiffness_front=self.cornering_stiffness_front,
             cornering_stiffness_rear=self.cornering_stiffness_rear,
         )
-        k = max(k, self._min_stability_factor)
+        k = self._min_stability_factor if self._min_stability_factor > k else k  # max(k, floor)
         gamma_des = steady_state_yaw_rate(speed, steering_angle, wheelbase=self._wheelbase, stability_factor=k,
                                           min_denominator=_MIN_DENOMINATOR_FRACTION * self._wheelbase)
         bound = friction_limited_yaw_rate(speed, friction_coefficient=self._mu)
-        return min(max(gamma_des, -bound), bound)
+        return clamp(gamma_des, -bound, bound)
 
     def _accept_estimates(self, lateral: LateralEstimate) -> None:
         c_f, c_r = lateral.cornering_stiffness_front, lateral.cornering_stiffness_rear
         if math.isfinite(c_f) and math.isfinite(c_r):
-            self.cornering_stiffness_front = min(max(c_f, self._c_min), self._c_max)
-            self.cornering_stiffness_rear = min(max(c_r, self._c_min), self._c_max)
+            self.cornering_stiffness_front = clamp(c_f, self._c_min, self._c_max)
+            self.cornering_stiffness_rear = clamp(c_r, self._c_min, self._c_max)
         if math.isfinite(lateral.body_slip_angle):
             self.body_slip_angle = lateral.body_slip_angle
 
@@ -127,7 +128,7 @@ class YawController:
             )
             feedforward = self._compensation * n_t  # eq. 23 compensation
             proportional = feedforward - self._kp * error
-            candidate = min(max(self.integral + error * self.dt, -self._integral_limit), self._integral_limit)
+            candidate = clamp(self.integral + error * self.dt, -self._integral_limit, self._integral_limit)
             unsaturated = proportional - self._ki * candidate
             if unsaturated > self._max_moment and error < 0.0:  # integration would push further into saturation:
                 # advance S only up to the value that puts N_z on the limit (never backwards)
@@ -137,6 +138,6 @@ class YawController:
             else:
                 self.integral = candidate
             moment = proportional - self._ki * self.integral
-            moment = min(max(moment, -self._max_moment), self._max_moment)
+            moment = clamp(moment, -self._max_moment, self._max_moment)
         self.last = YawControl(yaw_rate_reference=gamma_des, yaw_rate_error=error, yaw_moment=moment)
         return self.last

@@ -188,7 +188,8 @@ class FrictionEKF:
 
     def hold_body_slip(self, beta: float) -> None:
         """Without an update (no excitation) beta_m follows the observer's estimate."""
-        self.beta = max(-_BODY_SLIP_LIMIT, min(_BODY_SLIP_LIMIT, beta))
+        bounded = beta if beta < _BODY_SLIP_LIMIT else _BODY_SLIP_LIMIT  # min(L, beta): NaN gives L, as before
+        self.beta = bounded if bounded > -_BODY_SLIP_LIMIT else -_BODY_SLIP_LIMIT
 
     def model(
         self, beta: float, slip_front: float, slip_rear: float, load_front: float, load_rear_left: float,

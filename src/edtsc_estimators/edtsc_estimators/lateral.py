@@ -207,9 +207,11 @@ class CorneringStiffnessRLS:
     def predict(self, *, front: bool = True, rear: bool = True) -> None:
         """Forgetting: Gamma_ii <- min(Gamma_ii / rho, variance_max) for the axles to be updated."""
         if front:
-            self.variance_front = min(self.variance_front * self._inv_rho, self._var_max)
+            grown = self.variance_front * self._inv_rho
+            self.variance_front = self._var_max if self._var_max < grown else grown
         if rear:
-            self.variance_rear = min(self.variance_rear * self._inv_rho, self._var_max)
+            grown = self.variance_rear * self._inv_rho
+            self.variance_rear = self._var_max if self._var_max < grown else grown
 
     def update(
         self,
@@ -481,8 +483,8 @@ class LateralEstimator:
         front_share = p.front_downforce_share * downforce
         front = (self._static_load_front + front_share - transfer) / self._static_load_front
         rear = (self._static_load_rear + downforce - front_share + transfer) / self._static_load_rear
-        self.load_factor_front = front = max(front, 0.05)
-        self.load_factor_rear = rear = max(rear, 0.05)
+        self.load_factor_front = front = 0.05 if front < 0.05 else front  # max(., 0.05), as a conditional
+        self.load_factor_rear = rear = 0.05 if rear < 0.05 else rear  # (edtsc_common.scalar: 10x cheaper)
         return front, rear
 
     def _secant_ratios(
@@ -712,8 +714,11 @@ class LateralEstimator:
         r = p.wheel_radius
         ground_left = speed - half_track_yaw
         ground_right = speed + half_track_yaw
-        kappa_left = (r * wheels.rear_left - ground_left) / max(abs(ground_left), p.min_speed)
-        kappa_right = (r * wheels.rear_right - ground_right) / max(abs(ground_right), p.min_speed)
+        floor = p.min_speed
+        magnitude_left, magnitude_right = abs(ground_left), abs(ground_right)
+        kappa_left = (r * wheels.rear_left - ground_left) / (floor if floor > magnitude_left else magnitude_left)
+        kappa_right = (r * wheels.rear_right - ground_right) / (
+            floor if floor > magnitude_right else magnitude_right)
         # The regressors times the nominal tyre's secant/linear ratio (module docstring), so that theta stays the
         # linearised stiffness while the force is the secant one: at this step's slip angles (beta^_k), also the
         # observer's for the next step. Not at the relaxed ones, although the force follows those: the observer

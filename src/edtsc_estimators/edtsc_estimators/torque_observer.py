@@ -33,6 +33,7 @@ import math
 from collections import deque
 
 from edtsc_common.errors import ParameterError
+from edtsc_common.scalar import clamp
 from edtsc_common.signals import DriverInput, ImuReading, LateralEstimate, MotorFeedback, TractionEstimate, WheelSpeeds
 from edtsc_estimators.filters import FirstOrderLowPass
 from edtsc_estimators.front_axle import FrontAxleSpeed
@@ -263,9 +264,9 @@ class TorqueObserver:
         # physical bounds on the integrator states: inconsistent inputs (a front-wheel fault and a current-sensor
         # fault at once) must not wind them up without limit
         limit = p.max_speed
-        observer.speed = speed = min(max(observer.speed, -limit), limit)
+        observer.speed = speed = clamp(observer.speed, -limit, limit)
         limit = p.max_acceleration_bias
-        observer.bias = min(max(observer.bias, -limit), limit)
+        observer.bias = clamp(observer.bias, -limit, limit)
         self._previous_speed_l = speed_l
         self._previous_speed_r = speed_r
 

@@ -51,6 +51,7 @@ from typing import TYPE_CHECKING, Any
 from edtsc_common.config import Entry
 from edtsc_common.errors import ParameterError, ScenarioError
 from edtsc_common.params import ParamGroup, spec
+from edtsc_common.scalar import clamp
 from edtsc_common.signals import DriverInput
 
 if TYPE_CHECKING:
@@ -237,7 +238,7 @@ class Driver:
         """V_cmd [V] for a pedal position: back-EMF of the mean rear motor speed plus throttle * R * I_max."""
         omega = 0.5 * (motor_speed_left + motor_speed_right)
         v = self.back_emf_constant * omega + throttle * self.motor_resistance * self.params.max_current
-        return min(max(v, 0.0), self.supply_voltage)
+        return clamp(v, 0.0, self.supply_voltage)
 
     def step(self, *, t: float, x: float, y: float, yaw: float, vx: float, vy: float, yaw_rate: float,
              motor_speed_left: float, motor_speed_right: float) -> DriverInput:
@@ -277,7 +278,7 @@ class Driver:
                           speed: float, s: float, lateral: float, path_heading: float) -> float:
         p = self.params
         path = self.path
-        preview = min(max(p.preview_time * speed, p.preview_distance_min), p.preview_distance_max)
+        preview = clamp(p.preview_time * speed, p.preview_distance_min, p.preview_distance_max)
         px, py, _ = path.pose(s + preview)
         dx, dy = px - x, py - y
         # preview point in the frame of the CG's velocity: the pure-pursuit arc's curvature
@@ -286,7 +287,7 @@ class Driver:
         # launch) the driver steers by where the car points, i.e. counter-steers the yaw
         if vx > p.low_speed:
             beta = math.atan2(vy, vx)
-            course = yaw + min(max(beta, -p.max_course_slip), p.max_course_slip)
+            course = yaw + clamp(beta, -p.max_course_slip, p.max_course_slip)
         else:
             course = yaw
         c, sn = math.cos(course), math.sin(course)
@@ -305,12 +306,12 @@ class Driver:
             # no more lock than the front tyres can use: front slip angle delta - atan((vy + l_f r) / vx) within
             # +-alpha_max, as a driver feels the steering go light past the aligning-torque peak
             front = math.atan2(vy + self.cg_to_front_axle * yaw_rate, vx)
-            demand = min(max(demand, front - p.max_front_slip_angle), front + p.max_front_slip_angle)
-        demand = min(max(demand, -limit), limit)
+            demand = clamp(demand, front - p.max_front_slip_angle, front + p.max_front_slip_angle)
+        demand = clamp(demand, -limit, limit)
         step = self._lag * (demand - self._steer)
         max_step = p.max_steering_rate * self.dt
-        step = min(max(step, -max_step), max_step)
-        return min(max(self._steer + step, -limit), limit)
+        step = clamp(step, -max_step, max_step)
+        return clamp(self._steer + step, -limit, limit)
 
     def _adapt(self, steer: float, speed: float, yaw_rate: float) -> None:
         p = self.params
@@ -322,8 +323,9 @@ class Driver:
         if abs(steer - self._steer) > p.adaptation_max_steering_rate * self.dt or steer * kappa <= 0.0:
             return
         measured = (steer / kappa - self.wheelbase) / (speed * speed)
-        measured = min(max(measured, p.understeer_gradient_min), p.understeer_gradient_max)
-        gain = min(1.0, self.dt / p.adaptation_time_constant)
+        measured = clamp(measured, p.understeer_gradient_min, p.understeer_gradient_max)
+        gain = self.dt / p.adaptation_time_constant
+        gain = gain if gain < 1.0 else 1.0  # min(1, .)
         self.understeer_gradient += (measured - self.understeer_gradient) * gain
 
     # --- longitudinal ------------------------------------------------------------------------------
@@ -342,4 +344,4 @@ class Driver:
         if (0.0 < u < 1.0) or (u >= 1.0 and error < 0.0) or (u <= 0.0 and error > 0.0):
             self._integral += error * self.dt
             u = p.speed_kp * error + p.speed_ki * self._integral
-        return min(max(u, 0.0), 1.0)
+        return clamp(u, 0.0, 1.0)

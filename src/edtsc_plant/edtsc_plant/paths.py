@@ -26,6 +26,7 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 
 from edtsc_common.errors import ScenarioError
+from edtsc_common.scalar import clamp
 
 DEFAULT_STEP = 0.1  # [m] arc-length sampling; chord-vs-arc error <= kappa ds^2 / 8 = 0.3 mm at R = 4.5 m
 _MAX_SEARCH_STEPS = 5000  # local search window [samples] (500 m at the default step): never a global search
@@ -155,7 +156,8 @@ class ReferencePath:
             d = s - self.length
             return self._x[n1] + d * self._c[n1], self._y[n1] + d * self._sn[n1], self._th[n1]
         q = s / self._ds
-        i = min(int(q), n1 - 1)
+        i = int(q)
+        i = n1 - 1 if n1 - 1 < i else i  # min(i, n - 1), as a conditional
         f = q - i
         f2 = f * f
         f3 = f2 * f
@@ -174,7 +176,9 @@ class ReferencePath:
         if s < 0.0 or s > self.length:
             return 0.0
         q = s / self._ds
-        i = min(int(q), self._n - 2)
+        i = int(q)
+        last = self._n - 2
+        i = last if last < i else i  # min(i, n - 2)
         f = q - i
         return self._k[i] + f * (self._k[i + 1] - self._k[i])
 
@@ -196,7 +200,7 @@ class ReferencePath:
         xs, ys = self._x, self._y
         n1 = self._n - 1
         if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(s_hint)):
-            s0 = min(max(s_hint, 0.0), self.length) if math.isfinite(s_hint) else 0.0
+            s0 = clamp(s_hint, 0.0, self.length) if math.isfinite(s_hint) else 0.0
             return s0, math.nan, self.heading(s0), self.curvature(s0)
         i = int(s_hint / self._ds) if s_hint > 0.0 else 0
         if i > n1:
@@ -230,7 +234,7 @@ class ReferencePath:
             c1, s1 = self._c[n1], self._sn[n1]
             rx, ry = x - xs[n1], y - ys[n1]
             return self.length + rx * c1 + ry * s1, c1 * ry - s1 * rx, self._th[n1], 0.0
-        s = (j + min(max(t / chord, 0.0), 1.0)) * self._ds
+        s = (j + clamp(t / chord, 0.0, 1.0)) * self._ds
         px, py, th = self.pose(s)
         c, sn = math.cos(th), math.sin(th)
         rx, ry = x - px, y - py
@@ -241,7 +245,7 @@ class ReferencePath:
             # the lateral offset is stationary at the foot point, so the one above is already exact to
             # O(ds_error^2 kappa); heading and curvature move with s to first order
             step = (rx * c + ry * sn) / denominator
-            s_new = min(max(s + step, 0.0), self.length)
+            s_new = clamp(s + step, 0.0, self.length)
             th += kappa * (s_new - s)
             s = s_new
             kappa = self.curvature(s)
