@@ -262,10 +262,44 @@ def test_synchronisation_follows_the_step_nodes_rules():
         (10, 3, ("a10", "b10")), (20, 7, ("a20'", "b20")), (40, 10, ("a40", "b40"))]
 
 
-def test_synchronisation_equals_a_step_node_fed_the_same_messages(isolated_ros_domain):
+def _feed_step_node(streams: dict[str, Stream], *, previous: tuple[str, ...] = ()) -> list[tuple]:
+    """The inputs a StepNode's core receives when the streams' messages reach it in log-time order (ties in the
+    streams' order): one tuple per computed step, in ``streams`` order. NAMEs in ``previous`` are previous-step
+    inputs. The node's endpoints are not opened: its handlers are called directly, as the DDS callbacks would."""
     import rclpy
 
-    from edtsc_common.ros_node import MAX_PENDING_STAMPS, StepNode
+    from edtsc_common.ros_node import StepNode
+
+    names = list(streams)
+    computed: list[tuple] = []
+
+    class Probe(StepNode):
+        def compute(self, inputs):
+            computed.append(tuple(inputs[n] for n in names))
+            return []
+
+    roles = (topics.IMU, topics.WHEELS, topics.LATERAL)
+    rclpy.init()
+    try:
+        node = Probe("sync_probe", inputs=[(n, roles[i]) for i, n in enumerate(names) if n not in previous],
+                     outputs=())
+        node._previous_inputs = tuple((n, topics.LATERAL) for n in previous)  # what open_endpoints sets
+        node._previous, node._previous_newest = {n: {} for n in previous}, {n: -1 for n in previous}
+        arrivals = sorted((log, i, name, stamp, value) for i, (name, stream) in enumerate(streams.items())
+                          for log, stamp, value in zip(stream.log_ns, stream.stamps, stream.values, strict=True))
+        for _, _, name, stamp, value in arrivals:
+            if name in previous:
+                node._on_previous_step_input(name, stamp, value)
+            else:
+                node._on_input(name, stamp, value)
+        node.destroy_node()
+    finally:
+        rclpy.shutdown()
+    return computed
+
+
+def test_synchronisation_equals_a_step_node_fed_the_same_messages(isolated_ros_domain):
+    from edtsc_common.ros_node import MAX_PENDING_STAMPS
 
     a_items = [(1, 10, "a10"), (4, 20, "a20"), (5, 20, "a20'"), (6, 10, "late"), (8, 30, "a30"), (9, 40, "a40"),
                (12, 60, "a60")]
@@ -276,25 +310,7 @@ def test_synchronisation_equals_a_step_node_fed_the_same_messages(isolated_ros_d
     a_items += [(100 + k, 1000 + k, f"a{1000 + k}") for k in range(gap)]
     b_items += [(100 + gap, 1002, "b1002")] + [(101 + gap + k, 1010 + k, f"b{1010 + k}") for k in range(3)]
     a, b = _stream(a_items), _stream(b_items)
-    computed = []
-
-    class Probe(StepNode):
-        def compute(self, inputs):
-            computed.append((inputs["a"], inputs["b"]))
-            return []
-
-    rclpy.init()
-    try:
-        node = Probe("sync_probe", inputs=(("a", topics.IMU), ("b", topics.WHEELS)), outputs=())
-        arrivals = sorted([(log, 0, "a", stamp, v) for log, stamp, v in zip(a.log_ns, a.stamps, a.values,
-                                                                            strict=True)]
-                          + [(log, 1, "b", stamp, v) for log, stamp, v in zip(b.log_ns, b.stamps, b.values,
-                                                                              strict=True)])
-        for _, _, name, stamp, value in arrivals:
-            node._on_input(name, stamp, value)
-        node.destroy_node()
-    finally:
-        rclpy.shutdown()
+    computed = _feed_step_node({"a": a, "b": b})
     assert computed[4:] == [("a1010", "b1010"), ("a1011", "b1011"), ("a1012", "b1012")]
     assert [s.inputs for s in synchronize({"a": a, "b": b}, ("a", "b"))] == computed
 
@@ -304,36 +320,10 @@ def test_previous_step_input_equals_a_step_node_fed_the_same_messages(isolated_r
     bagdata.previous_step_values: the first step gets None; p of the previous step arriving before or after this
     step's own inputs gives the same result; a step waits for it; when p skipped a step (stamp 30) and a later
     one has come, the newest earlier one stands in."""
-    import rclpy
-
-    from edtsc_common.ros_node import StepNode
-
     a_items = [(1, 10, "a10"), (3, 20, "a20"), (6, 30, "a30"), (9, 40, "a40"), (12, 50, "a50")]
     p_items = [(2, 10, "p10"), (7, 20, "p20"), (13, 40, "p40")]  # p20 after a30 arrived; p30 never comes
     a, p = _stream(a_items), _stream(p_items)
-    computed = []
-
-    class Probe(StepNode):
-        def compute(self, inputs):
-            computed.append((inputs["a"], inputs["p"]))
-            return []
-
-    rclpy.init()
-    try:
-        node = Probe("previous_probe", inputs=(("a", topics.IMU),), outputs=())
-        node._previous_inputs = (("p", topics.LATERAL),)  # what open_endpoints sets, without the DDS endpoints
-        node._previous, node._previous_newest = {"p": {}}, {"p": -1}
-        arrivals = sorted([(log, "a", stamp, v) for log, stamp, v in zip(a.log_ns, a.stamps, a.values, strict=True)]
-                          + [(log, "p", stamp, v) for log, stamp, v in zip(p.log_ns, p.stamps, p.values,
-                                                                          strict=True)])
-        for _, name, stamp, value in arrivals:
-            if name == "a":
-                node._on_input(name, stamp, value)
-            else:
-                node._on_previous_step_input(name, stamp, value)
-        node.destroy_node()
-    finally:
-        rclpy.shutdown()
+    computed = _feed_step_node({"a": a, "p": p}, previous=("p",))
     # 10: first, None; 20: p10 (there before a20); 30: waits for p20 (after a30); 40: p30 skipped, p40 shows it,
     # the newest earlier p20 stands in; 50: would wait for p40 -- it came, p40
     assert computed == [("a10", None), ("a20", "p10"), ("a30", "p20"), ("a40", "p20"), ("a50", "p40")]
