@@ -75,3 +75,13 @@ def test_dc_gain_is_one():
     a, b = tustin_lowpass_coefficients(37.0, DT)
     assert 2.0 * b / (1.0 - a) == pytest.approx(1.0, rel=1e-15)
     assert math.isclose(a + 2.0 * b, 1.0, rel_tol=1e-15)
+
+
+def test_delay_line_returns_the_value_pushed_n_steps_earlier_held_at_the_first_before_that():
+    from edtsc_estimators.filters import DelayLine
+
+    assert [DelayLine(0).push(v) for v in (1.0, 2.0)] == [1.0, 2.0]
+    two = DelayLine(2)
+    assert [two.push(v) for v in (1.0, 2.0, 3.0, 4.0, 5.0)] == [1.0, 1.0, 1.0, 2.0, 3.0]
+    two.reset()
+    assert two.push(9.0) == 9.0

@@ -1,4 +1,5 @@
-"""The first-order low-pass omega/(s + omega) in discrete time: the paper's Q-filter (eq. 12) and F(s) (eq. 30).
+"""The first-order low-pass omega/(s + omega) in discrete time: the paper's Q-filter (eq. 12) and F(s) (eq. 30);
+and a pure delay of whole control steps (:class:`DelayLine`).
 
 Discretisation: Tustin (bilinear transform, s = (2/T)(z - 1)/(z + 1), no pre-warping):
 
@@ -13,6 +14,8 @@ the ZOH equivalent would add half a sample of delay. The price, a frequency warp
 """
 
 from __future__ import annotations
+
+from collections import deque
 
 
 def tustin_lowpass_coefficients(cutoff: float, dt: float) -> tuple[float, float]:
@@ -58,3 +61,27 @@ class FirstOrderLowPass:
         self._y = y
         self._u = u
         return y
+
+
+class DelayLine:
+    """z^-n: ``push(u_k)`` returns u_{k-n}; before n values have been pushed, the oldest one there is (a signal held
+    at its first value before the start). n = 0 returns u_k. Used for the steering command, which the car's
+    measurements answer to one control step late (lateral.py, torque_observer.py)."""
+
+    __slots__ = ("_history", "_steps")
+
+    def __init__(self, steps: int):
+        if steps < 0:
+            raise ValueError(f"DelayLine: steps must be >= 0, got {steps!r}")
+        self._steps = steps
+        self._history: deque[float] = deque()
+
+    def reset(self) -> None:
+        self._history.clear()
+
+    def push(self, value: float) -> float:
+        history = self._history
+        history.append(value)
+        if len(history) > self._steps:
+            return history.popleft()
+        return history[0]

@@ -114,7 +114,7 @@ import math
 from collections import deque
 
 from edtsc_common.signals import DriverInput, ImuReading, LateralEstimate, MotorFeedback, WheelSpeeds
-from edtsc_estimators.filters import FirstOrderLowPass
+from edtsc_estimators.filters import DelayLine, FirstOrderLowPass
 from edtsc_estimators.friction import FrictionEKF, NominalTyre
 from edtsc_estimators.params import LateralEstimatorParams
 from edtsc_estimators.slip_estimator import slip_ratio
@@ -428,7 +428,9 @@ class LateralEstimator:
         self._settle_steps = math.ceil(3.0 / min(cutoff, -p.observer_pole_slip) / dt)
         self._offset_gain = 1.0 - math.exp(-dt / p.offset_time_constant)
         self._offset_dwell_steps = math.ceil(p.offset_time_constant / dt)
-        self._steering_history: deque[float] = deque()
+        # the road-wheel angle behind a step's measurements: the driver's command delta_k acts from t_k on (the
+        # plant holds it over [t_k, t_k+1)), so the car measured at t_k answers to an earlier command
+        self._steering_delay = DelayLine(p.steering_delay_steps)
         self.reset()
 
     def reset(self) -> None:
@@ -447,7 +449,7 @@ class LateralEstimator:
         self._steps_since_secant_model = 0  # observer steps since it last ran on the secant stiffnesses
         self._xi_front_relaxed = self._xi_rear_relaxed = 0.0  # eq. 30 regressors through the relaxation lag
         self._secant_ratio_front = self._secant_ratio_rear = 1.0  # nominal secant / linear stiffness [-]
-        self._steering_history.clear()
+        self._steering_delay.reset()
         self._straight_steps = 0
         self._straight_window: deque[tuple[float, float]] = deque()
         self.yaw_rate_offset = 0.0
@@ -503,16 +505,6 @@ class LateralEstimator:
         shift = self._rear_lateral_transfer_per_accel * ay_f / (0.5 * load_r * self._static_load_rear)
         shift = 1.0 if shift > 1.0 else (-1.0 if shift < -1.0 else shift)
         return ratio_f, 0.5 * (ratio_left + ratio_right + shift * (ratio_right - ratio_left))
-
-    def _applied_steering(self, command: float) -> float:
-        """The road-wheel angle behind this step's measurements [rad]: the driver's command delta_k acts from t_k
-        on (the plant holds it over [t_k, t_k+1)), so the car measured at t_k answers to the command given
-        ``steering_delay_steps`` steps earlier."""
-        history = self._steering_history
-        history.append(command)
-        if len(history) > self.params.steering_delay_steps:
-            return history.popleft()
-        return history[0]
 
     def _compensate_offsets(self, yaw_rate: float, ay: float, steering: float) -> tuple[float, float]:
         """Gyro and lateral-accelerometer offsets, learnt while the car runs straight, subtracted from the readings.
@@ -657,7 +649,7 @@ class LateralEstimator:
         lr = p.cg_to_rear_axle
         wheelbase = self.wheelbase
         speed = vehicle_speed_from_wheels(wheels, wheel_radius=p.wheel_radius, yaw_rate=yaw_rate, wheelbase=wheelbase)
-        delta = self._applied_steering(steering_command)
+        delta = self._steering_delay.push(steering_command)
         yaw_rate, ay = self._compensate_offsets(yaw_rate, ay, delta)
         yaw_moment = self._yaw_moment_per_amp * (current_r - current_l)
         self.speed = speed

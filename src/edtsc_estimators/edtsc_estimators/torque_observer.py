@@ -30,12 +30,11 @@ the filtered T_R^ would lag the speed by dF / (omega_c M) after every torque ste
 from __future__ import annotations
 
 import math
-from collections import deque
 
 from edtsc_common.errors import ParameterError
 from edtsc_common.scalar import clamp
 from edtsc_common.signals import DriverInput, ImuReading, LateralEstimate, MotorFeedback, TractionEstimate, WheelSpeeds
-from edtsc_estimators.filters import FirstOrderLowPass
+from edtsc_estimators.filters import DelayLine, FirstOrderLowPass
 from edtsc_estimators.front_axle import FrontAxleSpeed
 from edtsc_estimators.params import TorqueObserverParams
 from edtsc_estimators.slip_estimator import VehicleSpeedObserver, resistance_from_coefficients, slip_ratio
@@ -139,7 +138,7 @@ class TorqueObserver:
         cg_to_rear_axle = p.wheelbase - p.cg_to_front_axle
         if not cg_to_rear_axle > 0.0:
             raise ParameterError(f"torque_observer.cg_to_front_axle: must be < torque_observer.wheelbase "
-                             f"({p.wheelbase!r}), got {p.cg_to_front_axle!r}")
+                                 f"({p.wheelbase!r}), got {p.cg_to_front_axle!r}")
         self.front_axle = FrontAxleSpeed(
             wheel_radius=p.wheel_radius, cg_to_front_axle=p.cg_to_front_axle, wheelbase=p.wheelbase,
             rolling_resistance_coefficient=p.rolling_resistance_coefficient, wheel_inertia=p.front_wheel_inertia,
@@ -149,7 +148,8 @@ class TorqueObserver:
             longitudinal_shape=p.front_tyre_longitudinal_shape,
             longitudinal_curvature=p.front_tyre_longitudinal_curvature,
         )
-        self._steering_history: deque[float] = deque()
+        # the road-wheel angle behind a step's wheel speeds: the command of steering_delay_steps steps earlier
+        self._steering_delay = DelayLine(p.steering_delay_steps)
         self._force_per_torque = 1.0 / (p.gear_ratio * p.wheel_radius)  # F_x = T_R / (G r)
         self._wheel_per_motor = p.gear_ratio * p.wheel_radius  # V_w = r G omega_m
         self._inv_mass = 1.0 / (p.vehicle_mass + 2.0 * p.front_wheel_inertia / p.wheel_radius**2)  # 1 / M_eq
@@ -168,17 +168,8 @@ class TorqueObserver:
         self.speed_observer.reset()
         self.front_wheels_reliable = False
         self.front_speed = math.nan
-        self._steering_history.clear()
+        self._steering_delay.reset()
         self._last = None
-
-    def _applied_steering(self, command: float) -> float:
-        """The road-wheel angle behind this step's wheel speeds [rad]: the command of ``steering_delay_steps``
-        steps earlier (as the lateral estimator's; the first steps use the oldest command there is)."""
-        history = self._steering_history
-        history.append(command)
-        if len(history) > self.params.steering_delay_steps:
-            return history.popleft()
-        return history[0]
 
     def _held(self) -> TractionEstimate:
         last = self._last
@@ -211,7 +202,7 @@ class TorqueObserver:
         if not finite:
             return self._held()
         tan_body_slip, friction = self._lateral_inputs(lateral)
-        steering = self._applied_steering(steering)
+        steering = self._steering_delay.push(steering)
 
         p = self.params
         torque_l = self.left.update(current_l, speed_l)
