@@ -157,6 +157,7 @@ class TorqueObserver:
         self._rolling = p.rolling_resistance_coefficient * p.vehicle_mass * p.gravity
         self.front_wheels_reliable = False
         self.front_speed = math.nan
+        self.lateral_rejected = False  # this step's lateral estimate was unusable (the fallback ran instead)
         # J_n / (G r M_eq) [m/s per rad/s of motor speed]: the speed share of the rotors' and rear wheels' momentum
         self._inertia_per_mass = p.nominal_inertia * self._force_per_torque * self._inv_mass
         self._previous_speed_l = self._previous_speed_r = 0.0
@@ -168,6 +169,7 @@ class TorqueObserver:
         self.speed_observer.reset()
         self.front_wheels_reliable = False
         self.front_speed = math.nan
+        self.lateral_rejected = False
         self._steering_delay.reset()
         self._last = None
 
@@ -276,7 +278,9 @@ class TorqueObserver:
         return estimate
 
     def _lateral_inputs(self, lateral: LateralEstimate | None) -> tuple[float | None, float]:
-        """(tan(beta) or None, mu) from the previous step's lateral estimate; (None, 1) without a usable one."""
+        """(tan(beta) or None, mu) from the previous step's lateral estimate; (None, 1) without a usable one.
+        Sets ``lateral_rejected``: a lateral estimate was given (and is to be used) but is invalid or absurd."""
+        self.lateral_rejected = False
         if lateral is None or not self.params.lateral_input:
             return None, 1.0
         try:
@@ -284,5 +288,8 @@ class TorqueObserver:
             friction = lateral.road_friction
             usable = lateral.valid and abs(beta) < 1.0 and 0.0 < friction < 10.0  # also rejects NaN
         except (AttributeError, TypeError):
+            usable = False
+        if not usable:
+            self.lateral_rejected = True
             return None, 1.0
-        return (math.tan(beta), friction) if usable else (None, 1.0)
+        return math.tan(beta), friction

@@ -38,10 +38,12 @@ class TorqueObserverNode(StepNode):
     def compute(self, inputs: dict) -> list:
         estimate = self._core.step(inputs["feedback"], inputs["wheels"], inputs["imu"], inputs["driver"],
                                    inputs.get("lateral"))
-        if estimate.valid:
-            self.set_status(OK, "ok")
-        else:
+        if not estimate.valid:
             self.set_status(WARN, "non-finite input: last good estimate held")
+        elif self._core.lateral_rejected:
+            self.set_status(WARN, "lateral estimate invalid or non-finite: speed reference without body slip")
+        else:
+            self.set_status(OK, "ok")
         return [(topics.TRACTION.name, estimate)]
 
 
