@@ -15,6 +15,7 @@ yaw_controller.cornering_stiffness_max: 100000.0
 yaw_controller.nominal_cornering_stiffness_front: 13000.0
 yaw_controller.nominal_cornering_stiffness_rear: 21000.0
 yaw_controller.speed_source: front_wheels
+yaw_controller.yaw_rate_source: imu
 slip_controller.slip_ratio_reference: 0.1
 slip_controller.proportional_gain: 20.0
 slip_controller.integral_gain: 400.0

@@ -262,3 +262,26 @@ def test_same_inputs_give_bit_identical_outputs() -> None:
         gamma = 0.3 * math.sin(0.1 * k)
         assert step(a, speed=25.0, delta=0.05, gamma=gamma, beta=0.01) == step(b, speed=25.0, delta=0.05,
                                                                                  gamma=gamma, beta=0.01)
+
+
+@pytest.mark.parametrize("offset", [0.002, -0.01])
+def test_the_learnt_gyro_offset_is_taken_off_the_measured_yaw_rate(offset):
+    # a gyro reading true + b with the lateral estimator's offset b: the error of the unbiased gyro, exactly
+    speed, delta, gamma = 20.0, 0.02, 0.1
+    biased = ImuReading(gamma + offset, 0.0, 0.0)
+    lateral = LateralEstimate(0.0, gamma, CF, CR, 0.0, 0.0, yaw_rate_offset=offset)
+    args = (DriverInput(delta, 0.0, 0.0), wheels_for(speed, gamma), lateral, traction_for(speed))
+    compensated = YawController(with_yaw(yaw_rate_source="offset_compensated"), dt=DT).step(biased, *args)
+    unbiased = step(YawController(PARAMS, dt=DT), speed=speed, delta=delta, gamma=gamma)
+    assert compensated.yaw_rate_error == pytest.approx(unbiased.yaw_rate_error, abs=1e-15)
+    raw = YawController(with_yaw(yaw_rate_source="imu"), dt=DT).step(biased, *args)
+    assert raw.yaw_rate_error - unbiased.yaw_rate_error == pytest.approx(offset, abs=1e-12)
+
+
+def test_a_non_finite_gyro_offset_is_not_applied():
+    speed, delta, gamma = 20.0, 0.02, 0.1
+    lateral = LateralEstimate(0.0, gamma, CF, CR, 0.0, 0.0, yaw_rate_offset=math.nan)
+    out = YawController(PARAMS, dt=DT).step(ImuReading(gamma, 0.0, 0.0), DriverInput(delta, 0.0, 0.0),
+                                            wheels_for(speed, gamma), lateral, traction_for(speed))
+    assert out.yaw_rate_error == step(YawController(PARAMS, dt=DT), speed=speed, delta=delta,
+                                      gamma=gamma).yaw_rate_error

@@ -449,9 +449,10 @@ def test_sensor_offsets_are_learnt_on_a_straight_and_not_in_a_slalom(lateral_par
     the learning filter's noise (first-order, gain k = 1 - exp(-dt/0.5 s): sigma = std sqrt(k / (2 - k)), i.e.
     2e-4 rad/s and 3.5e-3 m/s^2); in a slalom nothing is learnt."""
     straight = simulate(front=16000.0, rear=24000.0, speed=20.0, steering=lambda t: 0.0, duration=3.0)
-    est, _ = _run(lateral_params, with_noise(straight, seed=4, yaw_rate_std=0.003, ay_std=0.05), 20.0,
-                  gyro_offset=0.002, ay_offset=-0.02)
+    est, estimates = _run(lateral_params, with_noise(straight, seed=4, yaw_rate_std=0.003, ay_std=0.05), 20.0,
+                          gyro_offset=0.002, ay_offset=-0.02)
     assert est.yaw_rate_offset == pytest.approx(0.002, abs=2.5 * 2e-4)
+    assert estimates[-1].yaw_rate_offset == est.yaw_rate_offset  # published for the yaw controller's gamma
     assert est.lateral_acceleration_offset == pytest.approx(-0.02, abs=2.5 * 3.5e-3)
     est, _ = _run(lateral_params, slalom_run, 20.0, gyro_offset=0.002)
     assert est.yaw_rate_offset == 0.0

@@ -80,6 +80,7 @@ class LateralEstimate:
     # two flags so that positional construction of the paper's fields stays as it was
     road_friction: float = 1.0  # [-] mu, 1 = the dry road the tyre data describe
     road_friction_variance: float = 0.09  # [-] P_mu
+    yaw_rate_offset: float = 0.0  # [rad/s] the learnt gyro offset b_gamma (lateral/offsets.py), beyond the paper
 
 
 @dataclass(slots=True)

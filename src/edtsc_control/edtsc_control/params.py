@@ -65,6 +65,8 @@ class YawControllerParams(ParamGroup):
     nominal_cornering_stiffness_rear: float = spec("N/rad", gt=0.0)
     # v of eqs 23-24: the torque observer's estimate or the front wheels' kinematics (yaw_controller.py, step 1)
     speed_source: str = spec("-", choices=("traction_estimate", "front_wheels"))
+    # gamma of eqs 23 and 45: the IMU reading, or minus the lateral estimator's learnt gyro offset (yaw_controller.py)
+    yaw_rate_source: str = spec("-", choices=("offset_compensated", "imu"))
 
     def validate(self, prefix: str) -> None:
         if not self.cornering_stiffness_min < self.cornering_stiffness_max:

@@ -15,7 +15,12 @@ Per 5 ms step (paper Fig. 5a, label TSC):
    -L / v_crit^2 (``critical_speed_min``) so that L + K v^2 stays positive.
 3. gamma_des = v delta / (L + K v^2) (eq. 24), bounded by the friction limit |gamma_des| <= mu g / v with the
    assumed ``friction_coefficient`` (standard ESC practice; the paper has no mu estimator).
-4. gamma_err = gamma - gamma_des (eq. 45), gamma the IMU yaw rate.
+4. gamma_err = gamma - gamma_des (eq. 45). gamma by ``yaw_rate_source``: ``offset_compensated`` (default), the
+   IMU yaw rate minus the gyro zero offset that the lateral estimator learns on the straights
+   (``LateralEstimate.yaw_rate_offset``, edtsc_estimators/lateral/offsets.py); ``imu`` (the paper preset), the
+   raw reading. Beyond the paper (it takes gamma as measured): a loop with integral action drives the *measured*
+   rate onto gamma_des, so a gyro bias b leaves the true rate b off the reference; the sensor model's 0.002 rad/s
+   is 17 % of dlc100's baseline error (docs/CONTROL_DESIGN.md, section 5). A non-finite offset is not applied.
 5. N_z = w N_t - K_p gamma_err - K_i S, with N_t of eq. 23 from the estimated beta, C_f, C_r and the measured
    gamma (w = ``lateral_moment_compensation``, 1 in the paper) and S = integral of gamma_err dt (backward Euler,
    S_k = S_k-1 + gamma_err,k dt). With w = 1 eq. 22 (I dgamma/dt = N_z - N_t) becomes I dgamma/dt = -K_p gamma_err
@@ -82,6 +87,7 @@ class YawController:
         self._mu = yaw.friction_coefficient
         self._min_speed = yaw.min_speed
         self._speed_from_traction = yaw.speed_source == "traction_estimate"
+        self._compensate_gyro_offset = yaw.yaw_rate_source == "offset_compensated"
         self._min_stability_factor = -self._wheelbase / yaw.critical_speed_min**2
         self._c_min = yaw.cornering_stiffness_min
         self._c_max = yaw.cornering_stiffness_max
@@ -137,7 +143,8 @@ class YawController:
         Parameters
         ----------
         imu : ImuReading
-            ``yaw_rate`` gamma [rad/s] about +z (REP 103); ``ax``, ``ay`` [m/s^2] are not used.
+            ``yaw_rate`` gamma [rad/s] about +z (REP 103), less ``lateral.yaw_rate_offset`` with
+            ``yaw_rate_source`` ``offset_compensated``; ``ax``, ``ay`` [m/s^2] are not used.
         driver : DriverInput
             ``steering_angle`` delta [rad], road-wheel angle, + to the left.
         wheels : WheelSpeeds
@@ -145,7 +152,8 @@ class YawController:
             estimate is unusable (:func:`edtsc_common.kinematics.vehicle_speed_from_wheels`).
         lateral : LateralEstimate
             The lateral estimator's beta [rad] and per-tyre C_f, C_r [N/rad] for eq. 25's K and eq. 23's N_t;
-            invalid or non-finite values fall back to the last good (or nominal) ones.
+            invalid or non-finite values fall back to the last good (or nominal) ones. Its gyro offset
+            ``yaw_rate_offset`` [rad/s] (step 4).
         traction : TractionEstimate
             ``vehicle_speed`` v [m/s] of the torque observer (same step), used when ``valid`` and finite.
 
@@ -158,6 +166,8 @@ class YawController:
             input (counted in :attr:`rejected_inputs`).
         """
         gamma = imu.yaw_rate
+        if self._compensate_gyro_offset and math.isfinite(lateral.yaw_rate_offset):
+            gamma -= lateral.yaw_rate_offset
         delta = driver.steering_angle
         speed = self.speed(traction, wheels, gamma) if math.isfinite(gamma) else math.nan
         if not (math.isfinite(speed) and math.isfinite(delta)):

@@ -11,3 +11,4 @@ float64 road_friction                   # [-] mu of the road-friction EKF (frict
 float64 road_friction_variance          # [-] its variance P_mu: near its initial 0.09 while the tyres run linear (mu unobservable there)
 bool rls_updated                        # true when this step's RLS update ran (excitation gate open)
 bool valid                              # false while an input was non-finite and the last good estimate is held
+float64 yaw_rate_offset                 # [rad/s] learnt gyro zero offset b_gamma (offsets.py; beyond the paper): the CG yaw rate is the IMU reading minus it

@@ -273,12 +273,12 @@ class LateralEstimator:
         estimate = LateralEstimate(
             observer.slip, observer.yaw_rate, rls.front * load_f, rls.rear * load_r,
             rls.variance_front * load_f * load_f, rls.variance_rear * load_r * load_r, updated, True,
-            friction.mu, friction.p_mm,
+            friction.mu, friction.p_mm, self.offsets.yaw_rate,
         )
         if not math.isfinite(estimate.body_slip_angle + estimate.yaw_rate + estimate.cornering_stiffness_front
                              + estimate.cornering_stiffness_rear + estimate.cornering_stiffness_front_variance
                              + estimate.cornering_stiffness_rear_variance + friction.mu + friction.beta
-                             + friction.p_mm + handover.secant_front + handover.secant_rear):
+                             + friction.p_mm + handover.secant_front + handover.secant_rear + self.offsets.yaw_rate):
             # finite inputs so large that the arithmetic overflowed: restart, report the last good estimate
             last = self._last
             self.reset()
@@ -293,9 +293,9 @@ class LateralEstimator:
             rls = self.rls
             friction = self.handover.ekf
             return LateralEstimate(0.0, 0.0, rls.front, rls.rear, rls.variance_front, rls.variance_rear, False, False,
-                                   friction.mu, friction.p_mm)
+                                   friction.mu, friction.p_mm, self.offsets.yaw_rate)
         return LateralEstimate(
             last.body_slip_angle, last.yaw_rate, last.cornering_stiffness_front, last.cornering_stiffness_rear,
             last.cornering_stiffness_front_variance, last.cornering_stiffness_rear_variance, False, False,
-            last.road_friction, last.road_friction_variance,
+            last.road_friction, last.road_friction_variance, last.yaw_rate_offset,
         )
