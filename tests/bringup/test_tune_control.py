@@ -77,3 +77,14 @@ def test_cli_rejects_a_bad_space_with_a_one_line_error(tmp_path, capsys) -> None
     err = capsys.readouterr().err.strip()
     assert err.startswith("edtsc tune-control: error: --space") and "\n" not in err
     assert not (tmp_path / "x").exists()
+
+
+def test_the_study_starts_from_the_configured_values_when_they_lie_in_the_space() -> None:
+    from edtsc_common.config import load_config
+
+    configured = load_config().values_dict()
+    space = {"fis.gain": (0.1, 0.5, False), "fis.yaw_integral_gain": (0.0, 30.0, False)}
+    start = tc._defaults_in_space(space, {}, [], "fis")
+    assert start == {key: float(configured[key]) for key in space}
+    assert tc._defaults_in_space(space, {"fis.gain": 0.9}, [], "fis") == {}  # outside: no start trial
+    assert tc._defaults_in_space(space, {"fis.gain": 0.2}, [], "fis")["fis.gain"] == 0.2  # --set is the start

@@ -20,7 +20,9 @@ Constraints (feasible when every value is <= 0; Optuna's constrained TPE, ``Tria
 - the car kept: |beta| < 10 deg on every scenario, from 3 m/s up (:data:`BETA_MIN_SPEED`).
 
 Workers: a ``multiprocessing`` pool of ``--jobs`` processes; the sampler asks for ``--jobs`` trials at a time
-(ask-and-tell) and the pool runs them, so a seeded study is reproducible for a given ``--jobs``.
+(ask-and-tell) and the pool runs them, so a seeded study is reproducible for a given ``--jobs``. Its first trial is
+the configured values of the searched keys when they lie inside the search ranges: a re-tune starts from the
+defaults, not from random points only.
 
 Output (DIR, atomically: ``DIR.partial`` then a rename): ``trials.csv`` and ``trials.json`` (every trial: its
 parameters, objectives, constraints and per-scenario metrics), ``pareto.json`` (the feasible Pareto set and the
@@ -265,6 +267,19 @@ def least_violating(rows: Sequence[Mapping[str, Any]]) -> Mapping[str, Any] | No
     return min(rows, key=key) if rows else None
 
 
+def _defaults_in_space(space: Mapping[str, tuple[float, float, bool]], base: Mapping[str, Any],
+                       params_files: Sequence[Path], mode: str) -> dict[str, float]:
+    """The configured values of the searched keys, or {} when any lies outside its range (the sampler could
+    not take it as a trial)."""
+    from edtsc_bringup.api.sim import run_config
+
+    values = run_config(scenario=SCENARIOS[0].scenario, mode=mode, overrides=[f"{k}={v}" for k, v in base.items()],
+                        params_files=params_files).values_dict()
+    start = {key: float(values[key]) for key in space}
+    inside = all(lo <= start[key] <= hi for key, (lo, hi, _) in space.items())
+    return start if inside else {}
+
+
 def run_study(*, mode: str, space: Mapping[str, tuple[float, float, bool]], trials: int, jobs: int, seed: int,
               base: Mapping[str, Any], params_files: Sequence[Path], log=None) -> dict[str, Any]:
     """The study (module docstring): the baseline, then ``trials`` trials in batches of ``jobs``."""
@@ -286,6 +301,9 @@ def run_study(*, mode: str, space: Mapping[str, tuple[float, float, bool]], tria
         violated = ", ".join(k for k, v in default_row["constraints"].items() if v > 0.0) or "none"
         log(f"defaults: nominal {default_row['nominal']:.3f} robust {default_row['robust']:.3f} "
             f"violated: {violated}")
+        start = _defaults_in_space(space, base, params_files, mode)
+        if start:  # the sampler's first trial is the current defaults, so a re-tune starts from what works
+            study.enqueue_trial(start)
         while len(rows) < trials:
             batch = [study.ask() for _ in range(min(jobs, trials - len(rows)))]
             tasks = []
