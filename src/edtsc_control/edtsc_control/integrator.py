@@ -45,7 +45,12 @@ Per 5 ms step, from /driver/input, /control/yaw, /control/slip and /estimation/t
      first-order filter of time constant ``fis.reference_rate_filter_time_constant`` (backward Euler of
      s / (tau s + 1); gamma_des carries the wheel-speed noise). The reference's own dynamics need the yaw
      moment I_z r; the FIS makes about K_FIS of moment per rad/s of e_FIS, so T_ff = I_z / K_FIS asks for it
-     before an error builds up (a negative e_FIS asks for counter-clockwise moment).
+     before an error builds up (a negative e_FIS asks for counter-clockwise moment). Its own speed schedule
+     (``fis.reference_feedforward_speed_exponent`` q): T_ff (v_s / max(|v|, v_min))^q, because the lag that
+     the feedforward makes up is a low-speed one: measured in process (seed 1, the other gains the defaults of
+     2026-12-16 night), T_ff 0 / 0.017 / 0.035 / 0.05 s gave yaw-rate error RMS reductions of 64 / 71 / 76 / 76 %
+     on ``track`` and 68 / 81 / 84 / 76 % on ``dlc40`` (~11-15 m/s), but 72 / 68 / 59 / 50 % on ``dlc100``
+     (28 m/s): one constant T_ff cannot serve both.
      S and r are reset below ``yaw_controller.min_speed`` (as the yaw PI's integral) and on a mode change.
 
    - Gyro-noise filter (``fis.yaw_error_filter_time_constant`` tau_e [s], 0 = none): the proportional part of
@@ -184,6 +189,7 @@ class VoltageIntegrator:
         fis = params.fis
         self._yaw_integral_gain = fis.yaw_integral_gain
         self._feedforward_time = fis.reference_feedforward_time
+        self._feedforward_exponent = fis.reference_feedforward_speed_exponent
         self._rate_filter = fis.reference_rate_filter_time_constant
         self._slip_pid_weight = fis.slip_pid_weight
         self._error_filter = fis.yaw_error_filter_time_constant
@@ -225,9 +231,17 @@ class VoltageIntegrator:
         floor = self._shaping_min_speed
         return (self._schedule_speed / max(abs(speed), floor)) ** self._schedule_exponent
 
+    def feedforward_time(self, speed: float) -> float:
+        """T_ff(v) = T_ff (v_s / max(|v|, v_min))^q [s], the reference feedforward's time at speed v [m/s]."""
+        if self._feedforward_exponent == 0.0:
+            return self._feedforward_time
+        floor = self._shaping_min_speed
+        return self._feedforward_time * (self._schedule_speed / max(abs(speed), floor)) ** self._feedforward_exponent
+
     def shaped_yaw_rate_error(self, yaw: YawControl, speed: float) -> float:
-        """e_FIS [rad/s] = s(v) (e_f + k_I S - T_ff r), advancing e_f, S and r by one step (mode ``fis``)."""
+        """e_FIS [rad/s] = s(v) (e_f + k_I S - T_ff(v) r), advancing e_f, S and r by one step (mode ``fis``)."""
         scale = self.schedule(speed)
+        feedforward_time = self.feedforward_time(speed)
         if abs(speed) < self._shaping_min_speed:
             self.reset()
             return scale * yaw.yaw_rate_error
@@ -240,15 +254,15 @@ class VoltageIntegrator:
                                                                 + self.dt * error) / (self._error_filter + self.dt))
         self.filtered_error = filtered
         if self._yaw_integral_gain == 0.0:
-            return scale * (filtered - self._feedforward_time * self.reference_rate)
+            return scale * (filtered - feedforward_time * self.reference_rate)
         unclipped = scale * (filtered + self._yaw_integral_gain * self.yaw_error_integral
-                             - self._feedforward_time * self.reference_rate)
+                             - feedforward_time * self.reference_rate)
         saturated = abs(unclipped) >= self._error_range and unclipped * error > 0.0
         if not saturated:  # conditional integration: no wind-up while the FIS input is clipped
             limit = self._integral_limit
             self.yaw_error_integral = clamp(self.yaw_error_integral + error * self.dt, -limit, limit)
         return scale * (filtered + self._yaw_integral_gain * self.yaw_error_integral
-                        - self._feedforward_time * self.reference_rate)
+                        - feedforward_time * self.reference_rate)
 
     def volts_per_ampere(self, speed: float) -> float:
         """Z(v) [ohm]: steady-state motor voltage per ampere of drive current at vehicle speed v [m/s]."""
