@@ -118,19 +118,17 @@ def test_no_oscillation_above_3_hz_beyond_the_baselines(figures, case: str) -> N
 
 @pytest.mark.parametrize("case", ["dlc40", "dlc100"])
 def test_lane_change_yaw_rate_error_peak_reduction_of_at_least_60_percent(figures, case: str) -> None:
-    # met on the lane changes: dlc40 70.1 %, dlc100 61.7 % (59.97 % before the lateral estimator's offsets started
-    # as a running mean, docs/ESTIMATOR_ACCURACY.md); not on track, 32 %
+    # met on the lane changes: dlc40 78.8 %, dlc100 74.7 % with the gains of the 2026-12-16 night re-tune
+    # (config/control.yaml); not on track, 44 %
     assert _reduction(figures, case, "yaw_peak") >= 60.0
 
 
 @pytest.mark.parametrize("case", ["track", "dlc40", "dlc100"])
-def test_yaw_rate_error_rms_reduction_of_at_least_55_percent(figures, case: str) -> None:
-    # issue 12 asks for 85 %, above the ideal actuator's bound on this plant (docs/CONTROL_DESIGN.md). With the
-    # body-slip observer's relaxation fix (closed-loop estimator, issue 12 section 2) the defaults tuned before it
-    # reach 61.8 / 74.7 / 59.4 % (track, dlc40, dlc100), with the yaw controller's speed from the torque observer
-    # and the estimator's offsets started as a running mean 67.7 / 74.2 / 64.5 %: a regression guard with a margin,
-    # not the issue's target
-    assert _reduction(figures, case, "yaw_rms") >= 55.0
+def test_yaw_rate_error_rms_reduction_of_at_least_70_percent(figures, case: str) -> None:
+    # issue 12 asks for 85 %, not met. The defaults reach 78.3 / 82.5 / 72.9 % (track, dlc40, dlc100: the gyro
+    # offset compensation, the feedforward's speed schedule and the re-tune, docs/CONTROL_DESIGN.md section 9);
+    # 67.7 / 74.2 / 64.5 % before them: a regression guard with a margin, not the issue's target
+    assert _reduction(figures, case, "yaw_rms") >= 70.0
 
 
 def test_track_segment_time_with_the_fis_is_at_most_the_time_without(figures) -> None:
