@@ -75,3 +75,13 @@ def test_fast_deserializer_reads_rclpy_bytes_back_to_the_same_value(topic: topic
         value = _random_value(topic.signal, rng, cls.get_fields_and_field_types())
         raw = serialize_message(to_msg(value, cls, stamp, frame_id=frame_id))
         assert deserializer.deserialize(raw) == (stamp, value)
+
+
+@pytest.mark.parametrize("token", [0, 1, 2**63 - 1, 2**64 - 1])  # 2**64 - 1: a foreign uint64 beyond our int64 range
+def test_the_motor_commands_run_token_is_a_full_uint64_on_the_wire(token: int) -> None:
+    cls = message_class(topics.VOLTAGE.msgtype)
+    value = signals.MotorVoltage(left=12.5, right=-3.25, run_token=token)
+    raw = FastSerializer(topics.VOLTAGE).serialize(5_000_000, value)
+    assert deserialize_message(raw, cls).run_token == token
+    assert FastDeserializer(topics.VOLTAGE).deserialize(serialize_message(to_msg(value, cls, 5_000_000))) == (
+        5_000_000, value)

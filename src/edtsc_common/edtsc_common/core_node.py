@@ -220,8 +220,9 @@ class CoreNode(LifecycleNodeMixin, StepNode):
             feedback = self._last_inputs.get("feedback")
             speed = traction.vehicle_speed if traction is not None else math.nan
             shafts = (feedback.speed_left, feedback.speed_right) if feedback is not None else None
-            self.publish_output(VOLTAGE.name, max(self._last_stamp, 0),
-                                zero_torque_command(self._core.params, speed, shafts))
+            neutral = zero_torque_command(self._core.params, speed, shafts)
+            neutral.run_token = self._core.run_token  # the plant applies only its run's commands
+            self.publish_output(VOLTAGE.name, max(self._last_stamp, 0), neutral)
         self.close_endpoints()
         return TransitionCallbackReturn.SUCCESS
 

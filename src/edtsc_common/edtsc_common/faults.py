@@ -15,7 +15,7 @@ Grammar (times and durations in seconds of sim time, from the run's start)::
     feedback.delay@T:D:MS     motor feedback delivered MS milliseconds late from T for D
     driver.burst_loss@T:N     N consecutive driver-input messages lost from T
     node.kill@T:NAME          SIGKILL of node NAME at T (ROS engine only)
-    foreign.command@T:D       a second publisher on the motor-command topic from T for D
+    foreign.command@T:D       a second publisher on the motor-command topic from T for D (:func:`foreign_command`)
 
 A bad spec is a :class:`~edtsc_common.errors.FaultSpecError` naming the spec, one line.
 """
@@ -29,7 +29,8 @@ from dataclasses import dataclass
 
 from edtsc_common.errors import FaultSpecError
 
-__all__ = ["FAULT_KINDS", "Delivery", "FaultSpec", "FaultStage", "parse_fault"]
+__all__ = ["FAULT_KINDS", "Delivery", "FaultSpec", "FaultStage", "foreign_command", "foreign_command_active",
+           "parse_fault"]
 
 # kind -> (topic it acts on, names of its numeric arguments after T, how many of them are required)
 FAULT_KINDS: dict[str, tuple[str, tuple[str, ...], int]] = {
@@ -154,6 +155,8 @@ class FaultStage:
     ----------
     lost : dict of str to int
         Messages withheld per topic so far (dropped, lost or still delayed).
+    foreign : tuple of FaultSpec
+        The ``foreign.command`` faults (the engine publishes :func:`foreign_command` while one is active).
     """
 
     _WIRE_KINDS = ("imu.dropout", "imu.nan", "imu.bias", "wheels.stuck", "wheels.loss", "feedback.delay",
@@ -161,6 +164,8 @@ class FaultStage:
 
     def __init__(self, faults, *, seed: int, dt: float) -> None:
         self._faults: dict[str, list[FaultSpec]] = {}
+        # not a transform of the wire: a second publisher the engine adds (foreign_command)
+        self.foreign = tuple(fault for fault in faults if fault.kind == "foreign.command")
         for fault in faults:
             if fault.kind in self._WIRE_KINDS:
                 self._faults.setdefault(fault.topic, []).append(fault)
@@ -234,3 +239,20 @@ class FaultStage:
 def _draw(seed: int, fault: str, step: int) -> float:
     """A uniform [0, 1) number fixed by (seed, fault, step): random.Random seeds from a string via SHA-512."""
     return random.Random(f"{seed}:{fault}:{step}").random()
+
+
+def foreign_command(supply_voltage: float, run_token: int = 0) -> tuple[float, float, int]:
+    """What the foreign publisher of ``foreign.command`` sends every control period: (left [V], right [V], token).
+
+    A hostile command, chosen so that a plant applying it could not go unnoticed: 0 V on the left motor (at speed,
+    regenerative braking at the inverter's current limit) and the full supply on the right (driving at it), the
+    largest yaw moment the motors can make, with no run token (``run_token`` 0, the default: a publisher that
+    knows nothing of tokens, e.g. ``ros2 topic pub``) or a wrong one. Shared by the in-process engine
+    (api/faulted.py) and the ROS process (edtsc_bringup/foreign_publisher.py).
+    """
+    return 0.0, float(supply_voltage), int(run_token)
+
+
+def foreign_command_active(faults, step: int, dt: float) -> bool:
+    """True if a ``foreign.command`` fault of ``faults`` publishes at control step ``step``."""
+    return any(f.kind == "foreign.command" and f.active(step, dt) for f in faults)

@@ -20,6 +20,7 @@ class RunParams(ParamGroup):
     duration: float = spec("s", ge=0.0)
     command_timeout: float = spec("s", gt=0.0)
     realtime_deadline: float = spec("s", gt=0.0)
+    command_token: int = spec("-", ge=-1)  # edtsc_common.command_token.run_token resolves it
 
 
 def step_stamp_ns(step: int) -> int:

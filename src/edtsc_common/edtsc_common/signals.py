@@ -52,6 +52,7 @@ class MotorFeedback:
 class MotorVoltage:
     left: float  # [V]
     right: float  # [V]
+    run_token: int = 0  # [-] the publishing integrator's run token (edtsc_common.command_token); 0: none
 
 
 @dataclass(slots=True)

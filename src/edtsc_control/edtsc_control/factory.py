@@ -9,6 +9,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
+from edtsc_common.command_token import run_token
 from edtsc_common.errors import ParameterError
 from edtsc_common.run import CONTROL_PERIOD, MODES
 from edtsc_control.fallback import FallbackParams
@@ -34,4 +35,5 @@ def make_voltage_integrator(values: Mapping[str, Any]) -> VoltageIntegrator:
     if mode not in MODES:
         raise ParameterError(f"run.mode: must be one of {', '.join(MODES)}, got {mode!r}")
     return VoltageIntegrator(ControlParams.from_values(values), mode=mode, dt=CONTROL_PERIOD,
-                             fallback=FallbackParams.from_values(values, prefix="fallback"), watch_wheels=True)
+                             fallback=FallbackParams.from_values(values, prefix="fallback"), watch_wheels=True,
+                             run_token=run_token(values))

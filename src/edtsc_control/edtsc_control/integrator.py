@@ -144,11 +144,13 @@ class VoltageIntegrator:
     """Builds /motors/voltage_command (and /control/fis) from the driver and the controllers."""
 
     def __init__(self, params: ControlParams, *, mode: str, dt: float = 0.005,
-                 fallback: FallbackParams | None = None, watch_wheels: bool = False) -> None:
+                 fallback: FallbackParams | None = None, watch_wheels: bool = False, run_token: int = 0) -> None:
         """``fallback``: the chain's parameters (None: config/'s defaults); ``watch_wheels``: the rear wheel
-        speeds are an input (the node graph's integrator; a unit test may leave them out)."""
+        speeds are an input (the node graph's integrator; a unit test may leave them out); ``run_token``: stamped
+        on every command (``MotorVoltage.run_token``, edtsc_common.command_token; 0: none)."""
         if not dt > 0.0:
             raise ValueError(f"dt must be > 0, got {dt!r}")
+        self.run_token = int(run_token)
         self.fallback_params = fallback if fallback is not None else FallbackParams.from_values(
             _default_values(), prefix="fallback")
         self.fallback = FallbackChain(self.fallback_params, dt=dt)
@@ -288,7 +290,7 @@ class VoltageIntegrator:
         (left, right), flags = self.gate.step((command.left, command.right), reference, motor_speed,
                                               speed=speed, volts_per_ampere=z)
         fis.gate_limits = flags.bits  # a new FisOutput each step (control_step)
-        self.last_command = MotorVoltage(left=left, right=right)
+        self.last_command = MotorVoltage(left=left, right=right, run_token=self.run_token)
         self.last_fis = fis
         return self.last_command, self.last_fis
 
@@ -353,7 +355,8 @@ class VoltageIntegrator:
         if self.fallback.level != FallbackLevel.NORMAL:
             fis = FisOutput(0.0, 0.0, 0.0, 0.0, 0.0)
         supply = self._supply
-        self.last_command = MotorVoltage(left=clamp(left, -supply, supply), right=clamp(right, -supply, supply))
+        self.last_command = MotorVoltage(left=clamp(left, -supply, supply), right=clamp(right, -supply, supply),
+                                         run_token=self.run_token)
         self.last_fis = fis
         return self.last_command, self.last_fis
 

@@ -2,7 +2,11 @@
 
 Publishes, once per 5 ms control step k (header stamp t_k = k * 5 ms, sim time): /clock, /imu/data,
 /wheels/speed, /motors/feedback, /driver/input, /sim/ground_truth, and /sim/step_timing once the step's command
-is applied. Subscribes only to /motors/voltage_command: the one input that moves the car.
+is applied. Subscribes only to /motors/voltage_command: the one input that moves the car. A command without the
+run's token (``run.command_token``, edtsc_common/command_token.py: another publisher on the topic) is never
+applied; it is counted and reported on /diagnostics as ``plant/command_integrity`` (ERROR naming the count, at the
+first one, then at most once a second while the count grows, and at the end) and in the plant's own status
+(``foreign_commands``). In lockstep the plant keeps waiting for the integrator's command of the step.
 
 Clock modes (parameter run.clock):
 - lockstep: step k+1 is integrated only when the command stamped t_k has arrived (bounded wait: run.command_timeout,
@@ -28,6 +32,7 @@ from std_msgs.msg import UInt64
 
 from edtsc_common import topics
 from edtsc_common.cdr import CLOCK_STRUCT, ENCAPSULATION, FastDeserializer, FastSerializer
+from edtsc_common.command_token import CommandTokenCheck, run_token
 from edtsc_common.errors import ParameterError
 from edtsc_common.qos import profile_of, subscription_qos
 from edtsc_common.ros_node import (
@@ -96,6 +101,7 @@ class PlantNode(StepNode):
         truth_serialize = FastSerializer(topics.GROUND_TRUTH, frame_id="map").serialize  # world frame
         self._step_publishers[topics.GROUND_TRUTH.name] = (truth_publisher, truth_serialize)
         self._command_deserializer = FastDeserializer(topics.VOLTAGE)
+        self._token_check = CommandTokenCheck(run_token(values))  # command integrity (module docstring)
         self._done_pub = self.create_publisher(UInt64, topics.DONE, LATCHED_QOS)
         # the command's QoS follows qos.profile (a bare ros2 run of the core nodes publishes it volatile: 'car')
         self.create_subscription(message_class(topics.VOLTAGE.msgtype), topics.VOLTAGE.name, self._on_command,
@@ -134,6 +140,9 @@ class PlantNode(StepNode):
         self._running = False
         self._publish_pending_timing()
         self._background.flush()  # every step's messages are out before /sim/done says how many there are
+        if self._token_check.rejected:
+            self._last_stamp = step_stamp_ns(self._sim.step_index)
+            self.publish_extra_status("plant/command_integrity", *self._token_check.status())
         self.publish_status(step_stamp_ns(self._sim.step_index))  # before /sim/done: the recorder closes after it
         self._done_pub.publish(UInt64(data=self._sim.step_index))
         if await_recorder:
@@ -206,6 +215,9 @@ class PlantNode(StepNode):
         except struct.error:
             self.malformed_messages += 1
             return
+        if not self._token_check.accept(command):
+            self._report_foreign_commands()
+            return
         if self._run.clock == "realtime":
             self._latest = (command, stamp // step_stamp_ns(1), time.monotonic())
             return
@@ -219,6 +231,14 @@ class PlantNode(StepNode):
             self._recorder_holds += 1
         else:
             self._publish_outputs()
+
+    def _report_foreign_commands(self) -> None:
+        """``plant/command_integrity`` on /diagnostics when :meth:`CommandTokenCheck.report_due` says so."""
+        if self._token_check.report_due(self._sim.step_index):
+            level, message, values = self._token_check.status()
+            self._last_stamp = step_stamp_ns(self._sim.step_index)  # publish_extra_status's stamp: the step waited for
+            self.get_logger().error(message)
+            self.publish_extra_status("plant/command_integrity", level, message, values)
 
     def _on_recorded(self, msg: UInt64) -> None:
         self._recorded = max(self._recorded, int(msg.data))
@@ -275,6 +295,7 @@ class PlantNode(StepNode):
         values = super().status_values()
         values.update(step=str(self._sim.step_index), missed_deadlines=str(self._missed),
                       rejected_commands=str(self._sim.rejected_commands), clock=self._run.clock,
+                      foreign_commands=str(self._token_check.rejected),
                       recorder_holds=str(self._recorder_holds), recorder_hold_time=f"{self._held_seconds:.3f}")
         return values
 

@@ -6,6 +6,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
+from edtsc_common.command_token import CommandTokenCheck, run_token
 from edtsc_common.errors import ParameterError
 from edtsc_common.node_specs import core_nodes
 from edtsc_common.run import RunParams
@@ -15,7 +16,8 @@ from edtsc_plant.simulator import PlantSimulator
 
 @dataclass
 class ClosedLoop:
-    """The plant and the five cores of the node graph (field names: the node names of node_specs.NODES)."""
+    """The plant and the five cores of the node graph (field names: the node names of node_specs.NODES), and the
+    plant's check of the commands' run token (``command_check``, as plant_node's: edtsc_common.command_token)."""
 
     plant: PlantSimulator
     torque_observer: Any
@@ -24,6 +26,7 @@ class ClosedLoop:
     slip_controller: Any
     integrator: Any
     run: RunParams
+    command_check: CommandTokenCheck
 
     def core(self, name: str) -> Any:
         """The core of the node called ``name`` in node_specs.NODES."""
@@ -40,4 +43,5 @@ def build_closed_loop(values: Mapping[str, Any]) -> ClosedLoop:
         raise ParameterError(f"plant.ideal_yaw_moment: needs run.mode off (the motors get the differential action "
                              f"alone, N_z goes straight to the body), got mode {run.mode}")
     return ClosedLoop(plant=PlantSimulator(plant_params, seed=run.seed), run=run,
+                      command_check=CommandTokenCheck(run_token(values)),
                       **{spec.name: spec.build_core(values) for spec in core_nodes()})

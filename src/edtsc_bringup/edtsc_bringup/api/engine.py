@@ -68,6 +68,7 @@ def closed_loop_steps(loop: ClosedLoop, values, *, max_steps: int | None = None,
     the engine records ``current``, the in-memory runs (api/nobag.py, api/tune_control.py) read it.
     """
     plant = loop.plant
+    check = loop.command_check
     ideal = plant.ideal_yaw_moment  # the design study's ideal actuator: N_z straight to the body (simulator.py)
     ideal_feedback = IdealMomentFeedback(plant.params) if ideal else None
     chain = _chain(loop, values, ideal=ideal)
@@ -88,13 +89,23 @@ def closed_loop_steps(loop: ClosedLoop, values, *, max_steps: int | None = None,
                 current.update(zip(outputs, result, strict=True))
         current[truth_] = plant.ground_truth()
         yield k, current
+        command = current[voltage_]
+        if not check.accept(command):  # the plant applies only its run's commands (plant_node's rule)
+            raise RuntimeError(unaccepted_command(check, command))
         if ideal:
             moment = current[yaw_].yaw_moment
-            plant.step(current[voltage_], moment)
+            plant.step(command, moment)
             ideal_feedback.applied = moment
         else:
-            plant.step(current[voltage_])
+            plant.step(command)
         previous = current
+
+
+def unaccepted_command(check, command) -> str:
+    """The error of an in-process run whose own integrator's command the plant refuses (lockstep would wait for
+    ever): the two ends were built with different tokens."""
+    return (f"run.command_token: the plant expects token {check.token}, the integrator stamped {command.run_token} "
+            "(built from different parameters)")
 
 
 def run_inprocess(config: Config, *, out: Path, progress: Callable[[float, float], None] | None = None,
@@ -179,8 +190,13 @@ def _final_diagnostics(loop, steps: int) -> bytes:
     """One status per stateful core at the end of the run, CDR-serialised with rosbags' typestore (the engine
     needs no ROS runtime; rclpy's serializer would also leave its alignment padding uninitialised)."""
     statuses = [(name, 0, "ok", {"steps": str(steps), **extra}) for name, extra in (
-        ("plant", {"rejected_commands": str(loop.plant.rejected_commands)}),
+        ("plant", {"rejected_commands": str(loop.plant.rejected_commands),
+                   "foreign_commands": str(loop.command_check.rejected)}),
         ("integrator", {"rejected_inputs": str(getattr(loop.integrator, "rejected_inputs", 0))}))]
+    if loop.command_check.rejected:  # as plant_node at its end: the foreign commands' final count
+        from edtsc_bringup.api.faulted import INTEGRITY_STATUS  # imports this module
+
+        statuses.append((INTEGRITY_STATUS, *loop.command_check.status()))
     return diagnostics_cdr(step_stamp_ns(steps), statuses)
 
 
@@ -198,11 +214,15 @@ def diagnostics_cdr(stamp_ns: int, statuses) -> bytes:
     return bytes(store.serialize_cdr(array, topics.DIAGNOSTICS.msgtype))
 
 
-def _run_faulted(config: Config, loop: ClosedLoop, *, out: Path, progress, faults, max_steps) -> RunResult:
-    """The run of :func:`run_inprocess` with faults: every topic a core published that step is recorded (a core
-    that did not compute leaves a gap), node statuses on a change; the metadata records the faults and the
-    messages the stage withheld per topic (``edtsc.faults``, ``edtsc.fault_lost``)."""
-    from edtsc_bringup.api.faulted import faulted_loop_steps  # imports this module
+def _run_faulted(config: Config, loop: ClosedLoop, *, out: Path, progress, faults, max_steps,
+                 observe: Callable | None = None) -> RunResult:
+    """The run of :func:`run_inprocess` with faults: every message published that step is recorded (a core that
+    did not compute leaves a gap; a foreign publisher's command goes to its topic before the integrator's), node
+    statuses on a change; the metadata records the faults, the messages the stage withheld per topic
+    (``edtsc.faults``, ``edtsc.fault_lost``) and what each publisher published per topic (``edtsc.published``,
+    JSON {topic: {publisher: count}}: the matrix checks the bag against it). ``observe(k, published, statuses,
+    withheld)`` sees every step (the fault matrix's record)."""
+    from edtsc_bringup.api.faulted import FOREIGN_COMMAND, faulted_loop_steps  # imports this module
 
     values = config.values_dict()
     plant = loop.plant
@@ -214,20 +234,30 @@ def _run_faulted(config: Config, loop: ClosedLoop, *, out: Path, progress, fault
     started = time.perf_counter()
     stage = FaultStage(faults, seed=loop.run.seed, dt=CONTROL_PERIOD)
     steps = 0
+    counts = _PublishCounts()
     try:
-        for k, published, statuses, _withheld in faulted_loop_steps(loop, values, stage, max_steps=max_steps):
+        for k, published, statuses, withheld in faulted_loop_steps(loop, values, stage, max_steps=max_steps):
             stamp = step_stamp_ns(k)
             published[timing_] = StepTiming(step=k, command_age=0.0, deadline_missed=False, command_step=k)
+            if observe is not None:
+                observe(k, published, statuses, withheld)
             bag.write(clock_, ENCAPSULATION + CLOCK_STRUCT.pack(*divmod(stamp, 1_000_000_000)), stamp)
+            counts.add(clock_, PLANT.name)
             for name in RECORD_ORDER[1:]:
+                if name is topics.VOLTAGE and FOREIGN_COMMAND in published:
+                    bag.write(name.name, packers[name.name](stamp, published[FOREIGN_COMMAND]), stamp)
+                    counts.add(name.name, "foreign")
                 if name.name in published:
                     bag.write(name.name, packers[name.name](stamp, published[name.name]), stamp)
+                    counts.add(name.name, _PUBLISHER[name.name])
             if statuses:
                 bag.write(diagnostics_, diagnostics_cdr(stamp, statuses), stamp)
+                counts.add(diagnostics_, "engine")
             if progress is not None and k % 200 == 0:
                 progress(plant.time, time.perf_counter() - started)
         steps = plant.step_index
         bag.write(diagnostics_, _final_diagnostics(loop, steps), step_stamp_ns(steps))
+        counts.add(diagnostics_, "engine")
     except BaseException:
         bag.close(steps=None, extra={"edtsc.aborted": "true"})
         raise
@@ -235,5 +265,25 @@ def _run_faulted(config: Config, loop: ClosedLoop, *, out: Path, progress, fault
     lost = json.dumps(dict(sorted(stage.lost.items())))
     # the plant's topics and the integrator's (published every period) must be whole; the others may have gaps
     required = (*PLANT.outputs, topics.VOLTAGE, topics.FIS)
-    complete = bag.close(steps=steps, extra={"edtsc.fault_lost": lost}, required=required)
+    complete = bag.close(steps=steps, extra={"edtsc.fault_lost": lost, "edtsc.published": counts.json()},
+                         required=required)
     return RunResult(bag=out, steps=steps, sim_time=steps * CONTROL_PERIOD, wall_time=wall, complete=complete)
+
+
+# the node that publishes each topic the engine records (node_specs: the plant's outputs and each core's)
+_PUBLISHER = {**{t.name: PLANT.name for t in PLANT.outputs},
+              **{t.name: spec.name for spec in CHAIN for t in spec.outputs}}
+
+
+class _PublishCounts:
+    """Messages published per topic and publisher, counted where each is handed to the bag."""
+
+    def __init__(self) -> None:
+        self._counts: dict[str, dict[str, int]] = {}
+
+    def add(self, topic: str, publisher: str) -> None:
+        per_topic = self._counts.setdefault(topic, {})
+        per_topic[publisher] = per_topic.get(publisher, 0) + 1
+
+    def json(self) -> str:
+        return json.dumps({t: dict(sorted(p.items())) for t, p in sorted(self._counts.items())})

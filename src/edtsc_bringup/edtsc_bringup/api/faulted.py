@@ -12,6 +12,13 @@ stage delivers. Each core behaves as its node does:
 - the integrator (:data:`TOLERANT`) steps on every control period with whatever arrived (None for a missing
   input, held by its watchdog until stale) and its fallback chain decides the command (edtsc_control.fallback).
 
+A ``foreign.command`` fault adds a second publisher on /motors/voltage_command: while it is active its command
+(:func:`edtsc_common.faults.foreign_command`, no run token) is published each step under :data:`FOREIGN_COMMAND`,
+stamped as the step and arriving at the plant before the integrator's (the worst case in lockstep). The plant's
+token check (``loop.command_check``, as plant_node's) rejects and counts it; the plant applies the first command
+it accepts, the integrator's, and reports ``plant/command_integrity`` as plant_node does
+(:meth:`~edtsc_common.command_token.CommandTokenCheck.report_due`).
+
 Each core node's inputs are watched by an :class:`~edtsc_common.watchdog.InputWatchdog` on the step's stamp
 (``fallback.input_timeout``); a node's /diagnostics status (:func:`edtsc_common.health.input_health`) is recorded
 at each step where it changes. Without faults the engine does not come here (its bags stay as they were).
@@ -25,17 +32,21 @@ from collections.abc import Iterator
 from typing import Any
 
 from edtsc_bringup.api.cores import ClosedLoop
-from edtsc_bringup.api.engine import CHAIN, PLANT_CHAIN_OUTPUTS, _chain
+from edtsc_bringup.api.engine import CHAIN, PLANT_CHAIN_OUTPUTS, _chain, unaccepted_command
 from edtsc_common import topics
-from edtsc_common.faults import FaultStage
+from edtsc_common.faults import FaultStage, foreign_command, foreign_command_active
 from edtsc_common.health import input_health
-from edtsc_common.run import step_stamp_ns
+from edtsc_common.run import CONTROL_PERIOD, step_stamp_ns
+from edtsc_common.signals import MotorVoltage
 from edtsc_common.watchdog import InputWatchdog
 
-__all__ = ["TOLERANT", "Status", "faulted_loop_steps"]
+__all__ = ["FOREIGN_COMMAND", "INTEGRITY_STATUS", "TOLERANT", "Status", "faulted_loop_steps"]
 
 TOLERANT = "integrator"  # the node that publishes every period whatever arrives (issue 15)
 Status = tuple[str, int, str, dict[str, str]]  # (node, level, message, key values)
+# the key of ``published`` under which the foreign publisher's command of the step is (its topic: VOLTAGE)
+FOREIGN_COMMAND = "foreign publisher: /motors/voltage_command"
+INTEGRITY_STATUS = "plant/command_integrity"  # the plant's status name for rejected commands (plant_node)
 
 
 def _finite(value: Any) -> bool:
@@ -81,6 +92,7 @@ def faulted_loop_steps(loop: ClosedLoop, values, stage: FaultStage, *, max_steps
     integrator_reported: tuple[int, str] | None = None
     plant_topics = tuple(t.name for t in PLANT_CHAIN_OUTPUTS)
     voltage_ = topics.VOLTAGE.name
+    foreign = (MotorVoltage(*foreign_command(plant.params.motor.supply_voltage)) if stage.foreign else None)
     previous: dict[str, Any] = {}  # what was delivered last step: the previous-step inputs' source
     while not plant.finished and (max_steps is None or plant.step_index < max_steps):
         k = plant.step_index
@@ -115,6 +127,23 @@ def faulted_loop_steps(loop: ClosedLoop, values, stage: FaultStage, *, max_steps
             integrator_reported = status[:2]
             statuses.append((TOLERANT, *status))
         published[topics.GROUND_TRUTH.name] = plant.ground_truth()
+        if foreign is not None and foreign_command_active(stage.foreign, k, CONTROL_PERIOD):
+            published[FOREIGN_COMMAND] = foreign
+        command = _plant_command(loop, [published.get(FOREIGN_COMMAND), published[voltage_]])
+        if loop.command_check.report_due(k):
+            statuses.append((INTEGRITY_STATUS, *loop.command_check.status()))
         yield k, published, statuses, tuple(name for name in plant_topics if name not in wire)
-        plant.step(published[voltage_])
+        plant.step(command)
         previous = wire
+
+
+def _plant_command(loop: ClosedLoop, arriving: list) -> MotorVoltage:
+    """The command the plant applies: the first of ``arriving`` (in order, None: nothing) its token check
+    accepts; the others are rejected and counted there."""
+    applied = None
+    for command in arriving:
+        if command is not None and loop.command_check.accept(command) and applied is None:
+            applied = command
+    if applied is None:
+        raise RuntimeError(unaccepted_command(loop.command_check, arriving[-1]))
+    return applied

@@ -79,9 +79,10 @@ def sim_command(*, out: Path, scenario: str | None = None, mode: str | None = No
     return 0 if result.complete else 1
 
 
-# wire faults the in-process engine applies; node.kill and foreign.command need processes (the ROS graph)
+# faults the in-process engine applies: the wire faults and a foreign command publisher (api/faulted.py);
+# node.kill needs processes (the ROS graph)
 _INPROCESS_FAULTS = ("imu.dropout", "imu.nan", "imu.bias", "wheels.stuck", "wheels.loss", "feedback.delay",
-                     "driver.burst_loss")
+                     "driver.burst_loss", "foreign.command")
 
 
 def check_faults(faults, engine: str) -> None:
