@@ -242,7 +242,7 @@ class CoreNode(LifecycleNodeMixin, StepNode):
         changes = {p.name: p.value for p in parameters if p.name in self._values}
         if not changes:
             return SetParametersResult(successful=True)
-        if set(changes) & set(NODE_KEYS) or "scenario.name" in changes:
+        if set(changes) & set(NODE_KEYS) or {"scenario.name", "run.command_token"} & set(changes):
             return SetParametersResult(successful=False, reason=f"{', '.join(sorted(changes))}: set at start-up only")
         try:
             values = self._config.with_values(changes, origin="ros2 param set").values_dict()
@@ -259,7 +259,10 @@ class CoreNode(LifecycleNodeMixin, StepNode):
         self._values, self._pending_values = self._pending_values, None
         self._config = self._config.with_values(self._values, origin="ros2 param set")
         if self._core is not None:
+            token = getattr(self._core, "run_token", None)
             self._core = self._spec.core_factory()(self._values)
+            if token is not None:  # the plant checks the token the run started with (a new run.mode would change it)
+                self._core.run_token = token
             self._apply_engagement()
 
     # --- the step ----------------------------------------------------------------------------------------------

@@ -116,6 +116,7 @@ def declare_core_parameters(node: Any, make_core: Callable[[Mapping[str, Any]], 
     scenario = node.declare_parameter("scenario.name", "dlc100").value
     base = load_config(scenario=scenario)
     specs = used_keys(make_core, base.values_dict())
+    specs.pop("scenario.name", None)  # declared above (the integrator's run token reads it: command_token.py)
     for key in extra_keys:
         specs.setdefault(key, {})
     resolved: dict[str, Any] = {}
