@@ -1,19 +1,28 @@
 """The fault matrix (issue 15), in process, mode fis: per fault on dlc100 and track, no non-finite command, the
 fallback level reached within 2 control periods of its cause, recovery by the rule (not before
 ``fallback.recovery_time`` of fresh inputs, then at most ``fallback.recovery_rate`` per second), no spin
-(|beta| < 10 deg), a bounded path error, and /diagnostics statuses naming the stale input and the level.
+(|beta| < 10 deg), a bounded path error, /diagnostics statuses naming the stale input and the level, every
+command inside the command gate's limits (recomputed from the bag: gate_oracle.py) and every published message in
+the bag (per topic and publisher: the engine's count against the MCAP's records). A foreign command publisher is
+rejected by the plant and changes nothing.
 
 A short subset runs in the default suite; the rest is long-marked (``make test-long``).
 """
 
 from __future__ import annotations
 
+import atexit
 import functools
+import shutil
+import tempfile
+from pathlib import Path
 
 import numpy as np
 import pytest
+from gate_oracle import audit, gate_inputs
 
 from edtsc_bringup.api.fault_matrix import fault_cases, run_case
+from edtsc_common import topics
 from edtsc_common.config import load_config
 from edtsc_common.faults import parse_fault
 from edtsc_common.run import CONTROL_PERIOD
@@ -30,6 +39,8 @@ READERS = {"/imu/data": ("imu", ("torque_observer", "lateral_estimator", "yaw_co
            "/driver/input": ("driver", ("torque_observer", "lateral_estimator", "yaw_controller", "slip_controller")),
            "/motors/feedback": ("feedback", ("torque_observer", "lateral_estimator"))}
 SUPPLY = load_config().values_dict()["motor.supply_voltage"]
+BAGS = Path(tempfile.mkdtemp(prefix="edtsc-fault-matrix-"))  # each case's bag, for the gate and count checks
+atexit.register(shutil.rmtree, BAGS, True)
 
 
 @functools.cache
@@ -39,7 +50,7 @@ def nominal(scenario: str):
 
 @functools.cache
 def case(scenario: str, spec: str):
-    return run_case(scenario, spec)
+    return run_case(scenario, spec, bag=BAGS / f"{scenario}-{spec.replace(':', '_')}")
 
 
 def _params():
@@ -97,3 +108,44 @@ def test_a_fault_free_run_never_leaves_normal() -> None:
     run = nominal("dlc100")
     assert (run.levels == 0).all() and not run.caused.any()
     assert [(s[0], s[2]) for s in run.statuses] == [(0, 0)] * 5  # every core node OK once, at the start
+
+
+@pytest.mark.parametrize(("scenario", "spec", "level"), _params())
+def test_every_command_is_inside_the_command_gates_limits(scenario: str, spec: str, level: int | None) -> None:
+    run = case(scenario, spec)
+    values = load_config(scenario=scenario, overrides={"run.mode": "fis", "run.seed": 1}).values_dict()
+    found = audit(gate_inputs(run.bag, values, (parse_fault(spec),)), values)
+    assert found.violations == []
+    steps = len(run.commands)
+    assert found.checked["window"] == 2 * steps and found.checked["slew"] == 2 * (steps - 1)
+    # the correction bound applies while the driver input is usable: every step but those of a driver loss
+    unchecked = 2 * steps - found.checked["correction"]
+    assert unchecked == (0 if parse_fault(spec).kind != "driver.burst_loss" else 2 * (parse_fault(spec).count - 1))
+
+
+@pytest.mark.parametrize(("scenario", "spec", "level"), _params())
+def test_the_bag_holds_every_message_each_publisher_published(scenario: str, spec: str, level: int | None) -> None:
+    run = case(scenario, spec)
+    assert run.not_recorded() == {}
+    assert set(run.recorded) == set(run.published)
+    steps = len(run.commands)
+    for topic in (topics.CLOCK, topics.IMU, topics.WHEELS, topics.MOTOR_FEEDBACK, topics.DRIVER,
+                  topics.GROUND_TRUTH, topics.STEP_TIMING):
+        assert run.published[topic.name] == {"plant": steps}, topic.name  # the bag records what was published
+    foreign = round(parse_fault(spec).duration / CONTROL_PERIOD) if parse_fault(spec).kind == "foreign.command" else 0
+    assert run.published[topics.VOLTAGE.name] == {"integrator": steps, **({"foreign": foreign} if foreign else {})}
+    for name, missing in run.unpublished.items():  # a core that did not compute published nothing, and no more
+        publisher = next(iter(run.published[name]))
+        assert run.published[name] == {publisher: steps - missing}, name
+
+
+@pytest.mark.parametrize("scenario", [pytest.param(s, marks=pytest.mark.long) for s in ("dlc100", "track")])
+def test_a_foreign_command_publisher_is_rejected_and_changes_nothing(scenario: str) -> None:
+    spec = next(s for s, _ in fault_cases(scenario) if s.startswith("foreign.command"))
+    run, clean = case(scenario, spec), nominal(scenario)
+    assert run.rejected_commands == round(parse_fault(spec).duration / CONTROL_PERIOD)
+    assert np.array_equal(run.commands, clean.commands)  # the integrator's commands, bit for bit
+    assert np.array_equal(run.body_slip, clean.body_slip) and np.array_equal(run.path_error, clean.path_error)
+    integrity = [(lv, msg) for _k, node, lv, msg in run.statuses if node == "plant/command_integrity"]
+    assert integrity and all(lv == 2 for lv, _ in integrity)
+    assert integrity[-1][1].startswith(f"{run.rejected_commands} command(s) on /motors/voltage_command")

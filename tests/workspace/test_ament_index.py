@@ -15,7 +15,8 @@ EXECUTABLES = {
     "edtsc_plant": ("plant_node",),
     "edtsc_estimators": ("torque_observer_node", "lateral_estimator_node"),
     "edtsc_control": ("yaw_controller_node", "slip_controller_node", "integrator_node"),
-    "edtsc_bringup": ("edtsc", "recorder_node", "player_node", "edtsc_stack", "car_adapter"),
+    "edtsc_bringup": ("edtsc", "recorder_node", "player_node", "edtsc_stack", "car_adapter",
+                      "foreign_publisher"),
 }
 
 

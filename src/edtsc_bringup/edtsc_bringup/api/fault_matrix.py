@@ -1,35 +1,41 @@
 """The fault matrix (issue 15): each wire fault on dlc100 and track in mode fis, in process, and what it did.
 
-One case runs the closed loop of :func:`edtsc_bringup.api.faulted.faulted_loop_steps` in memory (no bag) and keeps
-per step the command, the integrator's fallback level, the car's body slip and path error, and every node's
-/diagnostics status change. :func:`evaluate` turns that into the matrix's figures; ``edtsc faults --report``
-prints the README table (fault, fallback reached in ms, max |beta|, path error, messages lost).
+One case is the faulted in-process run of ``edtsc sim --engine inprocess --fault SPEC`` (engine._run_faulted),
+recorded to a bag (a temporary one unless asked for), and keeps per step the command, the integrator's fallback
+level, the car's body slip and path error, and every node's /diagnostics status change; and per topic what each
+publisher published (the engine's count, the bag's ``edtsc.published``) against what the bag holds (its MCAP
+records, counted with the mcap library). :func:`row` turns that into the matrix's figures; ``edtsc faults
+--report`` prints the README table (fault, fallback reached in ms, max |beta|, path error, messages lost).
 
 The expected fallback level of each fault follows from the node graph (node_specs) and the chain's rule
 (edtsc_control.fallback): the IMU feeds both estimators and the yaw controller, so losing it (or receiving NaN)
 leaves the integrator without yaw, slip and traction inputs: level 1; the driver input and the rear wheel speeds
 are the integrator's own level-2 inputs. A biased gyro, a frozen wheel speed and a late motor feedback arrive on
 time and finite: nothing can call them stale, and the matrix checks only that the car stays safe under them (a
-late feedback's first lag steps are missing: level 1 until it arrives again).
+late feedback's first lag steps are missing: level 1 until it arrives again). A foreign command publisher leaves
+every input intact: no fallback; the plant rejects its commands (edtsc_common.command_token).
 """
 
 from __future__ import annotations
 
+import json
 import math
+import tempfile
+from collections import Counter
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from edtsc_bringup.api.cores import build_closed_loop
-from edtsc_bringup.api.engine import _warm_up
-from edtsc_bringup.api.faulted import faulted_loop_steps
+from edtsc_bringup.api.engine import _run_faulted, _warm_up
+from edtsc_bringup.bagio import custom_data
 from edtsc_common import topics
 from edtsc_common.config import load_config
-from edtsc_common.faults import FaultStage, parse_fault
+from edtsc_common.faults import parse_fault
 from edtsc_common.run import CONTROL_PERIOD
 
-__all__ = ["CASES", "FaultRun", "expected_level", "fault_cases", "format_table", "run_case"]
+__all__ = ["CASES", "FaultRun", "expected_level", "fault_cases", "format_table", "recorded_counts", "run_case"]
 
 # fault start per scenario [s]: dlc100 inside the double lane change, track in the first corners
 START = {"dlc100": 3.0, "track": 8.0}
@@ -42,6 +48,7 @@ CASES: tuple[tuple[str, int | None], ...] = (
     ("wheels.loss@{T}:0.5:0.3", 2),
     ("feedback.delay@{T}:0.5:20", 1),
     ("driver.burst_loss@{T}:10", 2),
+    ("foreign.command@{T}:0.5", None),
 )
 
 
@@ -71,6 +78,16 @@ class FaultRun:
     unpublished: dict[str, int] = field(default_factory=dict)  # steps a topic was not published (a core idle)
     recovery_time: float = 0.0  # [s] fallback.recovery_time
     recovery_rate: float = 0.0  # [V/s] fallback.recovery_rate
+    published: dict[str, dict[str, int]] = field(default_factory=dict)  # topic -> publisher -> messages published
+    recorded: dict[str, int] = field(default_factory=dict)  # topic -> messages in the bag
+    rejected_commands: int = 0  # foreign commands the plant rejected (edtsc_common.command_token)
+    bag: Path | None = None  # the run's bag, when run_case was given one
+
+    def not_recorded(self) -> dict[str, int]:
+        """Per topic, messages published but not in the bag (negative: more in the bag than published)."""
+        names = set(self.published) | set(self.recorded)
+        counts = {t: sum(self.published.get(t, {}).values()) - self.recorded.get(t, 0) for t in sorted(names)}
+        return {t: n for t, n in counts.items() if n}
 
     @property
     def cause_step(self) -> int:
@@ -114,38 +131,68 @@ class FaultRun:
         return self.levels[-1] == 0
 
 
-def run_case(scenario: str, spec: str | None, *, mode: str = "fis", seed: int = 1) -> FaultRun:
-    """The closed loop of ``scenario`` with fault ``spec`` (None: no fault), in memory."""
-    values = {**load_config(scenario=scenario).values_dict(), "run.mode": mode, "run.seed": seed}
+def run_case(scenario: str, spec: str | None, *, mode: str = "fis", seed: int = 1,
+             bag: Path | None = None) -> FaultRun:
+    """The recorded closed loop of ``scenario`` with fault ``spec`` (None: no fault); ``bag``: keep the bag there
+    (else a temporary one, deleted once counted)."""
+    config = load_config(scenario=scenario, overrides={"run.mode": mode, "run.seed": seed})
+    values = config.values_dict()
     _warm_up(build_closed_loop(values))
     loop = build_closed_loop(values)
     faults = (parse_fault(spec),) if spec else ()
-    stage = FaultStage(faults, seed=seed, dt=CONTROL_PERIOD)
-    commands, levels, beta, path, caused, withheld = [], [], [], [], [], []
-    topic = faults[0].topic if faults else ""
-    statuses: list[tuple[int, str, int, str]] = []
-    unpublished: dict[str, int] = {}
-    chain_topics = [t.name for t in (topics.TRACTION, topics.LATERAL, topics.YAW, topics.SLIP)]
-    fallback = loop.integrator.fallback
-    for k, published, changed, lost in faulted_loop_steps(loop, values, stage):
-        command = published[topics.VOLTAGE.name]
-        commands.append((command.left, command.right))
-        levels.append(int(fallback.level))
-        caused.append(bool(fallback.causes))
-        withheld.append(topic in lost)
-        truth = published[topics.GROUND_TRUTH.name]
-        beta.append(truth.body_slip_angle)
-        path.append(truth.path_lateral_error)
-        statuses.extend((k, node, level, message) for node, level, message, _ in changed)
-        for name in chain_topics:
-            if name not in published:
-                unpublished[name] = unpublished.get(name, 0) + 1
+    record = _CaseRecord(loop, faults[0].topic if faults else "")
+    with tempfile.TemporaryDirectory(prefix="edtsc-fault-case-") as scratch:
+        out = Path(bag) if bag is not None else Path(scratch) / "bag"
+        _run_faulted(config, loop, out=out, progress=None, faults=faults, max_steps=None, observe=record.step)
+        published = json.loads(custom_data(out)["edtsc.published"])
+        recorded = recorded_counts(out)
+        lost = json.loads(custom_data(out)["edtsc.fault_lost"])
     params = loop.integrator.fallback_params
-    return FaultRun(scenario=scenario, spec=spec or "none", commands=np.array(commands), levels=np.array(levels),
-                    body_slip=np.array(beta), path_error=np.array(path), caused=np.array(caused),
-                    withheld=np.array(withheld), statuses=statuses,
-                    lost=dict(stage.lost), unpublished=unpublished, recovery_time=params.recovery_time,
-                    recovery_rate=params.recovery_rate)
+    return FaultRun(scenario=scenario, spec=spec or "none", commands=np.array(record.commands),
+                    levels=np.array(record.levels), body_slip=np.array(record.beta), path_error=np.array(record.path),
+                    caused=np.array(record.caused), withheld=np.array(record.withheld), statuses=record.statuses,
+                    lost=lost, unpublished=record.unpublished, recovery_time=params.recovery_time,
+                    recovery_rate=params.recovery_rate, published=published, recorded=recorded,
+                    rejected_commands=loop.command_check.rejected, bag=Path(bag) if bag is not None else None)
+
+
+class _CaseRecord:
+    """What run_case keeps of each step (engine._run_faulted's ``observe``)."""
+
+    _CHAIN_TOPICS = tuple(t.name for t in (topics.TRACTION, topics.LATERAL, topics.YAW, topics.SLIP))
+
+    def __init__(self, loop, topic: str) -> None:
+        self._fallback = loop.integrator.fallback
+        self._topic = topic
+        self.commands, self.levels, self.beta, self.path, self.caused, self.withheld = [], [], [], [], [], []
+        self.statuses: list[tuple[int, str, int, str]] = []
+        self.unpublished: dict[str, int] = {}
+
+    def step(self, k: int, published, changed, lost) -> None:
+        command = published[topics.VOLTAGE.name]  # the integrator's (a foreign command is under its own key)
+        self.commands.append((command.left, command.right))
+        self.levels.append(int(self._fallback.level))
+        self.caused.append(bool(self._fallback.causes))
+        self.withheld.append(self._topic in lost)
+        truth = published[topics.GROUND_TRUTH.name]
+        self.beta.append(truth.body_slip_angle)
+        self.path.append(truth.path_lateral_error)
+        self.statuses.extend((k, node, level, message) for node, level, message, _ in changed)
+        for name in self._CHAIN_TOPICS:
+            if name not in published:
+                self.unpublished[name] = self.unpublished.get(name, 0) + 1
+
+
+def recorded_counts(bag: Path) -> dict[str, int]:
+    """Messages per topic in ``bag``'s MCAP file, counted record by record with the mcap library (not from the
+    bag's metadata nor its summary)."""
+    from mcap.reader import make_reader
+
+    counts: Counter = Counter()
+    with open(next(Path(bag).glob("*.mcap")), "rb") as stream:
+        for _schema, channel, _message in make_reader(stream).iter_messages():
+            counts[channel.topic] += 1
+    return dict(sorted(counts.items()))
 
 
 def row(run: FaultRun, nominal: FaultRun) -> dict[str, object]:
@@ -157,20 +204,24 @@ def row(run: FaultRun, nominal: FaultRun) -> dict[str, object]:
             "max path error m": float(np.max(np.abs(run.path_error))),
             "nominal path error m": float(np.max(np.abs(nominal.path_error))),
             "non-finite commands": int(np.count_nonzero(~np.isfinite(run.commands))),
-            "lost": sum(run.lost.values()), "unpublished": sum(run.unpublished.values())}
+            "lost": sum(run.lost.values()), "unpublished": sum(run.unpublished.values()),
+            "not recorded": sum(run.not_recorded().values()), "rejected": run.rejected_commands}
 
 
 def format_table(rows: list[dict[str, object]]) -> str:
     """Markdown: one line per case."""
     lines = ["| scenario | fault | fallback level | reached [ms] | max abs beta [deg] | max path error [m] "
-             "(no fault) | messages lost on the wire | core steps not published | non-finite commands |",
-             "|---|---|---|---|---|---|---|---|---|"]
+             "(no fault) | messages lost on the wire | core steps not published | published, not in the bag | "
+             "non-finite commands |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         level = "none (undetectable)" if r["expected level"] is None else str(r["expected level"])
+        if str(r["fault"]).startswith("foreign.command"):
+            level = f"none ({r['rejected']} foreign commands rejected by the plant)"
         reached = "-" if r["reached ms"] is None else f"{r['reached ms']:.0f}"
         lines.append(f"| {r['scenario']} | `{r['fault']}` | {level} | {reached} | {r['max beta deg']:.2f} | "
                      f"{r['max path error m']:.2f} ({r['nominal path error m']:.2f}) | {r['lost']} | "
-                     f"{r['unpublished']} | {r['non-finite commands']} |")
+                     f"{r['unpublished']} | {r['not recorded']} | {r['non-finite commands']} |")
     return "\n".join(lines)
 
 
