@@ -57,8 +57,8 @@ def test_the_latest_replay_matches_the_exact_replay_of_the_same_signals(bags, tm
     traction = _pairs(_estimates(tmp_path / "exact", topics.TRACTION), _estimates(tmp_path / "latest", topics.TRACTION))
     slip = np.array([[a.slip_ratio_left, b.slip_ratio_left] for a, b in traction])
     # tolerances: the latest steps see the signals up to 2.5 ms shifted and 2 ms jittered, and the RLS, which
-    # learns from the slip-angle transients, is the most sensitive to that (measured: 8.8 % at most, body slip
-    # 0.018 deg, slip ratio 0.0031); the stated bounds keep a margin over those
+    # learns from the slip-angle transients, is the most sensitive to that; the cores step over the stamps'
+    # measured dt (set_dt; docs/measurements.md has the figures with and without it); the bounds keep a margin
     assert np.degrees(np.abs(beta[:, 0] - beta[:, 1])).max() < 0.05  # [deg]
     assert (np.abs(c_f[:, 0] - c_f[:, 1]) / c_f[:, 0]).max() < 0.12
     assert np.abs(slip[:, 0] - slip[:, 1]).max() < 0.005

@@ -8,7 +8,10 @@ A ``rclpy.lifecycle`` node (REP-2002 managed node):
   and applied between two steps, or refused with the reason naming the key;
 - **configure**: reads them, warms a throw-away core up (signals.WARM_UP_IMU) and builds the core;
 - **activate**: opens the endpoints the spec lists; per step it calls ``core.step`` with the step's inputs,
-  publishes the outputs and reports the spec's health status on /diagnostics;
+  publishes the outputs and reports the spec's health status on /diagnostics. Under ``sync.policy latest`` each
+  step first hands the core the stamps' measured period (``core.set_dt``, stamp_sync's bounded dt): the cores'
+  filters and integrals then step over the true time between the samples, not the configured 5 ms; under
+  ``exact`` (lockstep) nothing is passed and the configured period holds;
 - **deactivate**: the integrator first publishes the neutral command (zero torque,
   :func:`edtsc_control.neutral.zero_torque_command`), then every endpoint closes;
 - **cleanup** releases the core, **shutdown** everything.
@@ -183,7 +186,7 @@ class CoreNode(LifecycleNodeMixin, StepNode):
         stamp = max(self._trigger_stamp, self._last_stamp)
         self._timer_stepping = True
         try:
-            outputs = self.compute(dict(self._received))
+            outputs = self.compute(dict(self._received), CONTROL_PERIOD)  # one timer period since the last
         finally:
             self._timer_stepping = False
         for topic_name, value in outputs:
@@ -262,10 +265,12 @@ class CoreNode(LifecycleNodeMixin, StepNode):
             self._apply_engagement()
 
     # --- the step ----------------------------------------------------------------------------------------------
-    def compute(self, inputs: dict[str, Any]) -> list[tuple[str, Any]]:
+    def compute(self, inputs: dict[str, Any], dt: float | None = None) -> list[tuple[str, Any]]:
         # a disabled previous-step input is not subscribed: the core gets None, as on the first step
         if self._pending_values is not None:
             self._apply_pending_values()
+        if dt is not None:  # sync.policy latest: the cores integrate over the stamps' measured period
+            self._core.set_dt(dt)
         self._last_inputs = inputs
         if self._every_period:
             now = self._watch_now()

@@ -187,12 +187,12 @@ class StepNode(Node):
         """One decoded message of input ``name`` (what the subscription callbacks call): computes every step it
         completes."""
         for step in self._sync.add(name, stamp, value):
-            self._compute_step(step.stamp, step.values)
+            self._compute_step(step.stamp, step.values, step.dt)
 
-    def _compute_step(self, stamp: int, inputs: dict[str, Any]) -> None:
+    def _compute_step(self, stamp: int, inputs: dict[str, Any], dt: float | None = None) -> None:
         self._last_stamp = stamp
         bus = self._bus
-        for topic_name, value in self.compute(inputs):
+        for topic_name, value in self.compute(inputs, dt):
             if bus is not None:  # the siblings first: the chain's next node computes before this DDS send
                 bus.publish(topic_name, stamp, value)
             publisher, serialize = self._step_publishers[topic_name]
@@ -201,8 +201,9 @@ class StepNode(Node):
         if self._steps % DIAGNOSTIC_PERIOD_STEPS == 0:
             self.publish_status(stamp)
 
-    def compute(self, inputs: dict[str, Any]) -> list[tuple[str, Any]]:
-        """The core call: domain inputs by name -> ``[(topic name, domain value), ...]``."""
+    def compute(self, inputs: dict[str, Any], dt: float | None = None) -> list[tuple[str, Any]]:
+        """The core call: domain inputs by name -> ``[(topic name, domain value), ...]``; ``dt`` [s]: the step's
+        measured period (``sync.policy latest``), None for the configured one (exact stamps, lockstep)."""
         raise NotImplementedError
 
     def set_status(self, level: bytes, message: str) -> None:

@@ -117,8 +117,15 @@ class CommandGate:
     def __init__(self, limits: GateLimits) -> None:
         self.limits = limits
         self._window = limits.resistance * limits.max_current  # R I_max [V]
+        self._max_step = limits.max_voltage_step  # [V] this step's slew bound (set_dt)
         self.last: tuple[float, float] | None = None
         self.bound_steps = 0
+
+    def set_step_scale(self, scale: float) -> None:
+        """A step of ``scale`` control periods (a measured dt over the configured one, ``sync.policy latest``):
+        the slew limit ``max_voltage_step`` is a rate per configured period, so this step may move by scale times
+        it. 1 restores the configured bound exactly."""
+        self._max_step = self.limits.max_voltage_step if scale == 1.0 else self.limits.max_voltage_step * scale
 
     def correction_limit(self, speed: float, volts_per_ampere: float) -> float:
         """Z(v) I_corr(v) [V]: the largest correction allowed at vehicle speed ``speed`` [m/s]."""
@@ -170,7 +177,7 @@ class CommandGate:
             command = differential = zero_torque
             bits = NON_FINITE
         bound = self.correction_limit(speed, volts_per_ampere)
-        step, window, supply, last = lim.max_voltage_step, self._window, lim.supply_voltage, self.last
+        step, window, supply, last = self._max_step, self._window, lim.supply_voltage, self.last
         out = [0.0, 0.0]
         for i in (0, 1):  # plain comparisons: this runs every 5 ms in the integrator's node
             v, d, z = command[i], differential[i], zero_torque[i]

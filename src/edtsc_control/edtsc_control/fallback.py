@@ -94,6 +94,10 @@ class FallbackChain:
         self._clear_since: int | None = None  # first step with fewer causes than the current level's
         self._last: Pair | None = None  # the last output [V]
 
+    def set_dt(self, dt: float) -> None:
+        """A measured step dt [s]: the recovery slew over it is ``recovery_rate`` dt."""
+        self._max_step = self.params.recovery_rate * dt
+
     def step(self, now_ns: int, *, level1: tuple[str, ...], level2: tuple[str, ...], controller: Pair | None,
              differential: Pair | None, neutral: Pair) -> Pair:
         """The command of one step (left, right) [V].

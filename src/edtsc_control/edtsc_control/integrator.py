@@ -152,6 +152,7 @@ class VoltageIntegrator:
         self.fallback_params = fallback if fallback is not None else FallbackParams.from_values(
             _default_values(), prefix="fallback")
         self.fallback = FallbackChain(self.fallback_params, dt=dt)
+        self.configured_dt = dt  # [s] the period of ``gate.max_voltage_step`` and the default clock
         self._watched = (*LEVEL2_INPUTS, *LEVEL1_INPUTS) if watch_wheels else ("driver", *LEVEL1_INPUTS)
         self._dt_ns = round(dt * 1e9)
         self._steps = 0
@@ -217,6 +218,18 @@ class VoltageIntegrator:
         self.reference_rate = 0.0  # r [rad/s^2], filtered d(gamma_des)/dt
         self.filtered_error: float | None = None  # e_f [rad/s]; None until the first step (starts at gamma_err)
         self._previous_reference: float | None = None  # gamma_des of the last step [rad/s]
+
+    def set_dt(self, dt: float) -> None:
+        """The step [s] of the next :meth:`step`: a measured period (``sync.policy latest``, bounded) instead of
+        the configured one. The FIS input shaping's integral S, the reference-rate and error filters, the fallback
+        chain's recovery slew and the gate's slew limit act over it; their state is kept. (The default clock,
+        step count times the configured dt, is only used without ``now_ns``: in lockstep.)"""
+        if not (dt > 0.0 and math.isfinite(dt)):
+            raise ValueError(f"dt must be a positive finite time step, got {dt!r}")
+        if dt != self.dt:
+            self.dt = dt
+            self.fallback.set_dt(dt)
+            self.gate.set_step_scale(dt / self.configured_dt)
 
     def schedule(self, speed: float) -> float:
         """The speed schedule's factor (v_s / max(|v|, v_min))^p [-] on the FIS's yaw input."""

@@ -51,6 +51,10 @@ class WheelSlipPid:
         self._dt = dt
         self.reset()
 
+    def set_dt(self, dt: float) -> None:
+        """The next step's dt [s] (a measured period) of the integral and the derivative filter; state kept."""
+        self._dt = dt
+
     def reset(self) -> None:
         self.integral = 0.0  # I [V]
         self.derivative = 0.0  # D [V]
@@ -101,6 +105,15 @@ class SlipController:
         self.held_steps = 0  # steps frozen by a non-finite or invalid input (last output held)
         self.last = SlipControl(slip_ratio_reference=slip.slip_ratio_reference, voltage_correction_left=0.0,
                                 voltage_correction_right=0.0)
+
+    def set_dt(self, dt: float) -> None:
+        """The step [s] of the next :meth:`step`: a measured period (``sync.policy latest``, bounded) instead of
+        the configured one; both PIDs' I and D integrate over it (module docstring), their state kept."""
+        if not (dt > 0.0 and math.isfinite(dt)):
+            raise ValueError(f"dt must be a positive finite time step, got {dt!r}")
+        self.dt = dt
+        self.left.set_dt(dt)
+        self.right.set_dt(dt)
 
     def reset(self) -> None:
         self.left.reset()

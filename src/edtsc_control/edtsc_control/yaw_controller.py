@@ -89,6 +89,13 @@ class YawController:
         self.rejected_inputs = 0  # steps whose IMU, steering or wheel input was non-finite (output held)
         self.reset()
 
+    def set_dt(self, dt: float) -> None:
+        """The step [s] of the next :meth:`step`: a measured period (``sync.policy latest``, bounded) instead of
+        the configured one; the integral S advances by gamma_err dt over it (backward Euler), S kept."""
+        if not (dt > 0.0 and math.isfinite(dt)):
+            raise ValueError(f"dt must be a positive finite time step, got {dt!r}")
+        self.dt = dt
+
     def reset(self) -> None:
         """Back to the initial state: zero integral, nominal stiffnesses, zero body slip, zero output."""
         yaw = self.params.yaw_controller

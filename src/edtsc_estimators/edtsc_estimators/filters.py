@@ -32,9 +32,10 @@ class FirstOrderLowPass:
     e.g. 0 for a step response from rest.
     """
 
-    __slots__ = ("_a", "_b", "_primed", "_u", "_y")
+    __slots__ = ("_a", "_b", "_cutoff", "_dt", "_primed", "_u", "_y")
 
     def __init__(self, *, cutoff: float, dt: float):
+        self._cutoff, self._dt = cutoff, dt
         self._a, self._b = tustin_lowpass_coefficients(cutoff, dt)
         self._y = 0.0
         self._u = 0.0
@@ -51,6 +52,14 @@ class FirstOrderLowPass:
     @property
     def output(self) -> float:
         return self._y
+
+    def set_dt(self, dt: float) -> None:
+        """The next update's step dt [s] (a measured, jittered period): Tustin's coefficients for that step, the
+        state kept. The trapezoidal rule over the step's own width, so a jittered sequence integrates as the
+        continuous filter does (to the rule's second-order error)."""
+        if dt != self._dt:
+            self._dt = dt
+            self._a, self._b = tustin_lowpass_coefficients(self._cutoff, dt)
 
     def update(self, u: float) -> float:
         if not self._primed:

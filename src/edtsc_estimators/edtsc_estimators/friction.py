@@ -138,7 +138,8 @@ class FrictionEKF:
     covariance ``p_bb`` [rad^2], ``p_bm`` [rad], ``p_mm`` [-]."""
 
     __slots__ = (
-        "_dt", "_mu0", "_mu_max", "_mu_min", "_p_bb0", "_p_mm0", "_q_beta", "_q_mu", "_r_front", "_r_rear",
+        "_dt", "_mu0", "_mu_max", "_mu_min", "_p_bb0", "_p_mm0", "_q_beta", "_q_beta_rate", "_q_mu", "_q_mu_rate",
+        "_r_front", "_r_rear",
         "_var_alpha", "_var_floor", "beta", "front", "mu", "p_bb", "p_bm", "p_mm", "rear", "secant_front",
         "secant_rear",
     )
@@ -156,14 +157,24 @@ class FrictionEKF:
         self._p_bb0 = 0.01  # [rad^2] (0.1 rad)^2: the body slip of a start is unknown to within a few degrees
         self._mu_min = friction_min
         self._mu_max = friction_max
-        self._q_beta = body_slip_random_walk * body_slip_random_walk * dt  # [rad^2] per step
-        self._q_mu = friction_random_walk * friction_random_walk * dt  # [-] per step
+        self._q_beta_rate = body_slip_random_walk * body_slip_random_walk  # [rad^2/s]
+        self._q_mu_rate = friction_random_walk * friction_random_walk  # [1/s]
+        self._q_beta = self._q_beta_rate * dt  # [rad^2] per step
+        self._q_mu = self._q_mu_rate * dt  # [-] per step
         self._r_front = measurement_variance_front
         self._r_rear = measurement_variance_rear
         self._var_alpha = slip_angle_uncertainty * slip_angle_uncertainty  # [rad^2]
         self._var_floor = 1e-12  # keeps P positive definite in floating point
         self._dt = dt
         self.reset()
+
+    def set_dt(self, dt: float) -> None:
+        """The next predict's step dt [s] (a measured period): beta integrates over it and the random walks'
+        variances grow by q dt; the state and P are kept."""
+        if dt != self._dt:
+            self._dt = dt
+            self._q_beta = self._q_beta_rate * dt
+            self._q_mu = self._q_mu_rate * dt
 
     def reset(self) -> None:
         self.beta = 0.0

@@ -129,17 +129,28 @@ class VehicleSpeedObserver:
     Without ``update`` calls (gate closed) the state runs open loop on the model with the last learnt bias.
     """
 
-    __slots__ = ("_a_prev", "_dt", "_k1", "_k2", "bias", "initialised", "speed")
+    __slots__ = ("_a_prev", "_bandwidth", "_dt", "_k1", "_k2", "bias", "initialised", "speed")
 
     def __init__(self, *, bandwidth: float, dt: float):
-        p = math.exp(-bandwidth * dt)
-        self._dt = dt
-        self._k1 = 1.0 - p * p
-        self._k2 = -((1.0 - p) ** 2) / dt
+        self._bandwidth = bandwidth
+        self._place(dt)
         self.speed = 0.0
         self.bias = 0.0
         self._a_prev = 0.0
         self.initialised = False
+
+    def _place(self, dt: float) -> None:
+        """F over dt [s] and the gain of the double pole exp(-omega_v dt) (class docstring)."""
+        p = math.exp(-self._bandwidth * dt)
+        self._dt = dt
+        self._k1 = 1.0 - p * p
+        self._k2 = -((1.0 - p) ** 2) / dt
+
+    def set_dt(self, dt: float) -> None:
+        """The next step's dt [s] (a measured period): the prediction integrates over it and the gain is placed
+        for it, so the pole stays at bandwidth omega_v in continuous time; speed and bias kept."""
+        if dt != self._dt:
+            self._place(dt)
 
     @property
     def gains(self) -> tuple[float, float]:

@@ -75,6 +75,11 @@ class DisturbanceObserver:
         self.disturbance_torque = 0.0
         self.static = 0.0
 
+    def set_dt(self, dt: float) -> None:
+        """The Q-filter's step [s] for the next update (eq. 12; the J_n omega_c omega cancellation is per step
+        exact whatever the step, filters.py)."""
+        self._filter.set_dt(dt)
+
     def coulomb_torque(self, speed: float) -> float:
         """F_c tanh(omega_m / omega_eps) [N m]."""
         return self._coulomb * math.tanh(speed * self._inv_band)
@@ -162,6 +167,18 @@ class TorqueObserver:
         self._inertia_per_mass = p.nominal_inertia * self._force_per_torque * self._inv_mass
         self._previous_speed_l = self._previous_speed_r = 0.0
         self._last: TractionEstimate | None = None
+
+    def set_dt(self, dt: float) -> None:
+        """The step [s] of the next :meth:`step`: a measured period (``sync.policy latest``, the stamps' difference,
+        bounded) instead of the configured one. The Q-filters (eq. 12) and the speed observer (eq. 16) integrate
+        over it; their state is kept. Equal to the current step: nothing changes (lockstep never calls it)."""
+        if dt != self.dt:
+            if not (dt > 0.0 and math.isfinite(dt)):
+                raise ValueError(f"dt: must be a positive finite time step, got {dt!r}")
+            self.dt = dt
+            self.left.set_dt(dt)
+            self.right.set_dt(dt)
+            self.speed_observer.set_dt(dt)
 
     def reset(self) -> None:
         self.left.reset()

@@ -141,6 +141,7 @@ class SyncedStep:
     stamp: int
     log_ns: int
     inputs: tuple[Any, ...]
+    dt: float | None = None  # [s] policy latest: the measured, bounded period the node's core steps over
 
 
 SYNC_POLICIES = ("exact", "latest")
@@ -163,7 +164,7 @@ def synchronize(streams: Mapping[str, Stream], inputs: Sequence[str], *, policy:
     steps: list[SyncedStep] = []
     for log, slot_index, _, stamp, value in merged:
         for step in add(inputs[slot_index], stamp, value):
-            steps.append(SyncedStep(step.stamp, log, tuple(step.values[name] for name in inputs)))
+            steps.append(SyncedStep(step.stamp, log, tuple(step.values[name] for name in inputs), step.dt))
     return steps
 
 

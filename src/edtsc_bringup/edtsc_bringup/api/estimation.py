@@ -73,13 +73,14 @@ def _run_traction(core: Any, steps: Sequence[SyncedStep], lateral: Sequence[Any]
     aero = 0.5 * p.air_density * p.drag_area
     rolling = p.rolling_resistance_coefficient * p.vehicle_mass * p.gravity
     inv_mass = 1.0 / (p.vehicle_mass + 2.0 * p.front_wheel_inertia / p.wheel_radius**2)
-    k1 = core.speed_observer.gains[0]
     n = len(steps)
     speed_innovation = np.full(n, NAN)
     force_residual = np.full(n, NAN)
     estimates = []
     for i, (s, previous_lateral) in enumerate(zip(steps, lateral, strict=True)):
         feedback, wheels, imu, driver = s.inputs
+        if s.dt is not None:  # --sync latest: the stamps' period, as the node's core gets it (core_node.py)
+            core.set_dt(s.dt)
         estimate = step(feedback, wheels, imu, driver, previous_lateral)
         estimates.append(estimate)
         if not estimate.valid:
@@ -87,7 +88,7 @@ def _run_traction(core: Any, steps: Sequence[SyncedStep], lateral: Sequence[Any]
         speed = estimate.vehicle_speed
         front = core.front_speed  # NaN unless the observer corrected toward the front wheels in this step
         if front == front:
-            speed_innovation[i] = (front - speed) / (1.0 - k1)
+            speed_innovation[i] = (front - speed) / (1.0 - core.speed_observer.gains[0])  # k1 of this step's dt
         resistance = resistance_from_coefficients(speed, aero=aero, rolling=rolling,
                                                   speed_band=p.resistance_speed_band)
         force = estimate.drive_force_left + estimate.drive_force_right
@@ -117,8 +118,11 @@ def _run_lateral(core: Any, steps: Sequence[SyncedStep]) -> tuple[list[Any], dic
     innovation_ay = np.full(n, NAN)
     columns = np.full((n, 7), NAN)  # applied delta, v, N_z, gamma_c, a_y,c, C_f, C_r (NaN: observer not running)
     estimates = []
+    configured_dt = core.dt
     for i, s in enumerate(steps):
         imu, driver, wheels, feedback = s.inputs
+        if s.dt is not None:  # --sync latest: the stamps' period, as the node's core gets it (core_node.py)
+            core.set_dt(s.dt)
         estimate = step(imu, driver, wheels, feedback)
         estimates.append(estimate)
         if not estimate.valid:
@@ -130,7 +134,7 @@ def _run_lateral(core: Any, steps: Sequence[SyncedStep]) -> tuple[list[Any], dic
             # the road-wheel angle behind this step's measurements (the command steering_delay_steps earlier)
             columns[i] = (core.applied_steering, core.speed, core.yaw_moment, gamma, ay,
                           estimate.cornering_stiffness_front, estimate.cornering_stiffness_rear)
-    model_gamma, model_ay = simulate_bicycle(columns, params=p, dt=core.dt)
+    model_gamma, model_ay = simulate_bicycle(columns, params=p, dt=configured_dt)
     return estimates, {
         "innovation_yaw_rate": innovation_gamma, "innovation_lateral_acceleration": innovation_ay,
         "model_error_yaw_rate": columns[:, 3] - model_gamma,

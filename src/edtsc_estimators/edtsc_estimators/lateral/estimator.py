@@ -103,6 +103,20 @@ class LateralEstimator:
         self._steering_delay = DelayLine(p.steering_delay_steps)
         self.reset()
 
+    def set_dt(self, dt: float) -> None:
+        """The step [s] of the next :meth:`step`: a measured period (``sync.policy latest``, bounded) instead of
+        the configured one. F(s) (eq. 30) in the regression signals, the loads and the hand-over, the observer's
+        first-order hold (eq. 34), the friction EKF's prediction, the offsets' gain and the tyre relaxation's
+        per-step gain integrate over it; every state is kept. The RLS (eqs 31-33) is per sample, not per time,
+        and the gate's settling wait stays counted in steps (gate.py). Equal to the current step: nothing changes
+        (lockstep never calls it)."""
+        if dt != self.dt:
+            if not (dt > 0.0 and math.isfinite(dt)):
+                raise ValueError(f"dt: must be a positive finite time step, got {dt!r}")
+            self.dt = dt
+            for part in (self.observer, self.signals, self.loads, self.handover, self.offsets):
+                part.set_dt(dt)
+
     def reset(self) -> None:
         """Back to the state of a new estimator (the run state lives here and in the parts' reset only)."""
         for part in (self.rls, self.observer, self.signals, self.loads, self.handover, self.gate, self.offsets,

@@ -62,6 +62,12 @@ class FrictionHandover:
         self._linear_rear_per_mu = 0.5 * rear.cornering_coefficient * loads.static_rear
         self.reset()
 
+    def set_dt(self, dt: float) -> None:
+        """The step [s] of the next update of F(s) and of the friction EKF's prediction, the state kept."""
+        for f in (self.slip_front_filter, self.slip_rear_filter, self.kappa_left_filter, self.kappa_right_filter):
+            f.set_dt(dt)
+        self.ekf.set_dt(dt)
+
     def reset(self) -> None:
         for f in (self.slip_front_filter, self.slip_rear_filter, self.kappa_left_filter, self.kappa_right_filter):
             f.reset()

@@ -44,6 +44,10 @@ class AxleLoads:
         self.longitudinal_acceleration = FirstOrderLowPass(cutoff=cutoff, dt=dt)
         self.reset()
 
+    def set_dt(self, dt: float) -> None:
+        """F(s)'s step [s] for a_x (filters.FirstOrderLowPass.set_dt), the state kept."""
+        self.longitudinal_acceleration.set_dt(dt)
+
     def reset(self) -> None:
         self.longitudinal_acceleration.reset()
         self.factor_front = self.factor_rear = 1.0

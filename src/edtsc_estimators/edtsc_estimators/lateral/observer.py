@@ -60,6 +60,14 @@ class BodySlipObserver:
         self._foh_yaw = foh_coefficients(pole_yaw_rate, dt)
         self.reset()
 
+    def set_dt(self, dt: float) -> None:
+        """The next update's step dt [s] (a measured period): the first-order-hold coefficients of eq. 34 over
+        that step (exact for w linear between the two samples whatever their spacing); the state kept."""
+        if dt != self._dt:
+            self._dt = dt
+            self._foh_slip = foh_coefficients(self.pole_slip, dt)
+            self._foh_yaw = foh_coefficients(self.pole_yaw_rate, dt)
+
     def reset(self) -> None:
         self.slip = 0.0
         self.yaw_rate = 0.0

@@ -30,14 +30,23 @@ class SensorOffsets:
     (docs/ESTIMATOR_ACCURACY.md, 2026-12-16 evening). Standstill counts as straight.
     """
 
-    __slots__ = ("_dwell_steps", "_gain", "_learnt_samples", "_straight_steps", "_window", "lateral_acceleration",
-                 "params", "yaw_rate")
+    __slots__ = ("_dt", "_dwell_steps", "_gain", "_learnt_samples", "_straight_steps", "_window",
+                 "lateral_acceleration", "params", "yaw_rate")
 
     def __init__(self, params: LateralEstimatorParams, *, dt: float):
         self.params = params
+        self._dt = dt
         self._gain = 1.0 - math.exp(-dt / params.offset_time_constant)
         self._dwell_steps = math.ceil(params.offset_time_constant / dt)
         self.reset()
+
+    def set_dt(self, dt: float) -> None:
+        """A measured step dt [s]: the filter's gain 1 - exp(-dt / tau) for it. The dwell and the delay window
+        stay counted in steps of the configured period (a window that changed length with each step's jitter
+        would drop or repeat samples); at the bounded jitter of ``sync.policy latest`` that is the same time."""
+        if dt != self._dt:
+            self._dt = dt
+            self._gain = 1.0 - math.exp(-dt / self.params.offset_time_constant)
 
     def reset(self) -> None:
         self._straight_steps = 0

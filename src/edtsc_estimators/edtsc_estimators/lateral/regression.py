@@ -38,6 +38,12 @@ class RegressionSignals:
         self.regressor_rear = FirstOrderLowPass(cutoff=cutoff, dt=dt)  # F[xi_r] [rad]
         self.reset()
 
+    def set_dt(self, dt: float) -> None:
+        """F(s)'s step [s] for the next update (filters.FirstOrderLowPass.set_dt), the state kept."""
+        for f in (self.lateral_acceleration, self.yaw_rate, self.yaw_moment, self.regressor_front,
+                  self.regressor_rear):
+            f.set_dt(dt)
+
     def reset(self) -> None:
         for f in (self.lateral_acceleration, self.yaw_rate, self.yaw_moment, self.regressor_front,
                   self.regressor_rear):
