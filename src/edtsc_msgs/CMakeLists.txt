@@ -10,6 +10,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/WheelSpeeds.msg"
   "msg/MotorFeedback.msg"
   "msg/MotorVoltage.msg"
+  "msg/MotorCurrent.msg"
   "msg/TractionEstimate.msg"
   "msg/LateralEstimate.msg"
   "msg/YawControl.msg"

@@ -88,6 +88,33 @@ def test_inprocess_engine_equals_the_ros_graph_in_lockstep(bags: dict[str, Path]
                 k for k in a if a[k] != b.get(k))
 
 
+@pytest.fixture(scope="module")
+def current_bags(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
+    """command.interface current (issue 14): the integrator's current set-points drive the plant."""
+    root = tmp_path_factory.mktemp("sil_current")
+    config = run_config(scenario="dlc40", mode="fis", clock="lockstep", duration=DURATION, seed=3,
+                        overrides=["command.interface=current"])
+    ros = execute(config, engine="ros", out=root / "ros", quiet=True)
+    inprocess = execute(config, engine="inprocess", out=root / "inprocess", quiet=True)
+    assert ros.steps == inprocess.steps == STEPS
+    return {"ros": ros.bag, "inprocess": inprocess.bag}
+
+
+def test_inprocess_engine_equals_the_ros_graph_on_the_current_interface(current_bags: dict[str, Path]) -> None:
+    ros = _read_with_mcap(current_bags["ros"])
+    inprocess = _read_with_mcap(current_bags["inprocess"])
+    assert len(ros[topics.CURRENT.name]) == STEPS  # recorded, one set-point pair per step
+    for topic in (*topics.CONTRACT, topics.CURRENT):
+        if topic.name in NOT_COMPARED:
+            continue
+        assert len(ros[topic.name]) == len(inprocess[topic.name]), topic.name
+        for (t_ros, m_ros), (t_in, m_in) in zip(ros[topic.name], inprocess[topic.name], strict=True):
+            a, b = _fields(m_ros), _fields(m_in)
+            if topic is topics.STEP_TIMING:
+                a.pop("command_age"), b.pop("command_age")
+            assert t_ros == t_in and a == b, f"{topic.name} at {t_ros} ns differs"
+
+
 def test_lockstep_ros_graph_never_misses_a_command(bags: dict[str, Path]) -> None:
     timing = _read_with_mcap(bags["ros"])[topics.STEP_TIMING.name]
     assert not any(m.deadline_missed for _, m in timing)

@@ -149,6 +149,41 @@ def test_a_valid_change_through_the_parameter_client_takes_effect_on_the_next_st
     node.destroy_node()
 
 
+def test_a_gain_change_keeps_the_yaw_pis_integral_which_goes_on_with_the_new_gain(ros):
+    """Issue 14: ``ros2 param set`` applies to the running core (edtsc_common.retune), not a new one: the yaw
+    PI's integral S of a constant error goes on across the change, and N_z uses the new K_i from the next step."""
+    from rclpy.parameter import Parameter
+    from rclpy.parameter_client import AsyncParameterClient
+
+    ros()
+    node = CoreNode(by_name("yaw_controller"))
+    omega = 20.0 / 0.23
+    error = 0.01  # [rad/s] straight at 20 m/s: gamma_des = 0
+
+    def step(k: int) -> None:
+        node.receive("imu", k * STEP_NS, W.ImuReading(yaw_rate=error, ax=0.0, ay=0.0))
+        node.receive("driver", k * STEP_NS, W.DriverInput(0.0, 0.3, 100.0))
+        node.receive("wheels", k * STEP_NS, W.WheelSpeeds(omega, omega, omega, omega))
+        node.receive("lateral", k * STEP_NS, W.WARM_UP_LATERAL)
+        node.receive("traction", k * STEP_NS, W.TractionEstimate(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 20.0))
+
+    for k in range(20):
+        step(k)
+    core = node.core
+    assert core.integral == pytest.approx(error * 0.005 * 20)
+    client = AsyncParameterClient(node, "yaw_controller")
+    assert client.wait_for_services(timeout_sec=10.0)
+    old_ki = core.params.yaw_controller.integral_gain
+    result = _client_call(node, lambda: client.set_parameters(
+        [Parameter("yaw_controller.integral_gain", value=2.0 * old_ki)]))
+    assert result.results[0].successful
+    step(20)
+    assert node.core is core  # the same core, not a rebuilt one
+    assert core.integral == pytest.approx(error * 0.005 * 21)  # S went on (a rebuilt core would hold e dt)
+    assert core.params.yaw_controller.integral_gain == 2.0 * old_ki and core._ki == 2.0 * old_ki
+    node.destroy_node()
+
+
 @pytest.mark.parametrize("name, value, reason", [
     ("slip_controller.proportional_gain", -1.0, "slip_controller.proportional_gain"),
     ("slip_controller.slip_ratio_reference", 2.0, "slip_controller.slip_ratio_reference"),
@@ -206,7 +241,7 @@ def test_in_realtime_the_integrator_publishes_every_period_when_its_trigger_stop
     executor.add_node(clock_node)
     computed = []
     original = node.compute
-    node.compute = lambda inputs: (computed.append(sorted(inputs)), original(inputs))[1]
+    node.compute = lambda inputs, dt=None: (computed.append(sorted(inputs)), original(inputs, dt))[1]
 
     def advance_to(stamp: int) -> None:
         message = Clock()

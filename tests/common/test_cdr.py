@@ -18,7 +18,7 @@ from edtsc_common import signals, topics
 from edtsc_common.cdr import FastDeserializer, FastSerializer
 from edtsc_common.ros_node import message_class
 
-SIGNAL_TOPICS = [t for t in topics.CONTRACT if t.signal is not None]
+SIGNAL_TOPICS = [t for t in topics.ALL if t.signal is not None]
 
 
 _INT_RANGES = {"uint8": 2**8}  # message field type -> exclusive upper bound (default: 2**40, the uint64 steps)

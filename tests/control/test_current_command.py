@@ -50,3 +50,23 @@ def test_a_non_finite_input_gives_nan_for_the_caller_to_hold():
     for args in [(math.nan, 0.0, 0.0), (0.0, math.inf, 0.0), (0.0, 0.0, math.nan)]:
         assert math.isnan(current_setpoint(*args, back_emf_constant=K_B, resistance=R, volts_per_ampere=R,
                                            max_current=400.0))
+
+
+def test_both_motors_take_the_drivers_current_split_equally_plus_the_corrections_at_z():
+    """current_setpoints: the common part is the pedal's current whatever the shaft speeds (the driver's V_cmd is
+    K_b mean(omega_m) + throttle R I_max of the same speeds), the differential action splits it equally, and each
+    correction adds (V - V_diff) / Z."""
+    from edtsc_control.current_command import current_setpoints
+
+    speeds = (480.0, 486.0)  # a left turn at 100 km/h: the outer (right) wheel faster
+    pedal = 0.3 * 250.0  # [A] throttle 0.3 of I_max 250 A
+    v_cmd = K_B * 0.5 * sum(speeds) + 0.3 * R * 250.0
+    x = 0.012  # t tan(delta) / (2 L)
+    differential = (v_cmd * (1 - x), v_cmd * (1 + x))
+    z = 0.116
+    plain = current_setpoints(differential, differential, speeds, back_emf_constant=K_B, resistance=R,
+                              volts_per_ampere=z, max_current=400.0)
+    assert plain == pytest.approx((pedal, pedal), rel=1e-9)
+    corrected = current_setpoints((differential[0] - 1.0, differential[1] + 1.0), differential, speeds,
+                                  back_emf_constant=K_B, resistance=R, volts_per_ampere=z, max_current=400.0)
+    assert corrected == pytest.approx((pedal - 1.0 / z, pedal + 1.0 / z), rel=1e-9)

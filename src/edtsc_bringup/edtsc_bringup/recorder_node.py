@@ -45,7 +45,9 @@ class RecorderNode(Node):
         if not output:
             raise ParameterError("output: the bag directory to create is required (-p output:=DIR)")
         custom = yaml.safe_load(Path(custom_file).read_text()) if custom_file else {}
-        self._bag = BagRecorder(output, custom={str(k): str(v) for k, v in (custom or {}).items()})
+        # the run's topics: the contract, plus the current set-points with command.interface current
+        recorded = topics.contract({"command.interface": self.declare_parameter("command.interface", "voltage").value})
+        self._bag = BagRecorder(output, topics=recorded, custom={str(k): str(v) for k, v in (custom or {}).items()})
         self.done = Future()
         self.exit_code = 0
         self._expected: int | None = None
@@ -56,18 +58,18 @@ class RecorderNode(Node):
         # a transient-local reader would never match; a deep reliable volatile reader matches either profile
         profile = self.declare_parameter("qos.profile", "lockstep").value
         step_qos = STEP_QOS if profile == "lockstep" else ANY_PROFILE_LOSSLESS_QOS
-        for topic in topics.CONTRACT:
+        for topic in recorded:
             qos = 100 if topic is topics.DIAGNOSTICS else step_qos
             self.create_subscription(message_class(topic.msgtype), topic.name, self._writer_for(topic.name), qos,
                                      raw=True)
         self.create_subscription(UInt64, topics.DONE, self._on_done, LATCHED_QOS)
         self._progress = self.create_publisher(UInt64, topics.RECORDED, 10)
-        self._per_step = [t.name for t in topics.CONTRACT if t.per_step]
+        self._per_step = [t.name for t in recorded if t.per_step]
         # which topics must hold one message per step for the bag to be complete: all of them in lockstep; in
         # realtime only the plant's (a node that falls behind the wall clock skips steps, by design: what it
         # did publish is all recorded, and edtsc.short_topics says which topics have fewer messages)
         required = self.declare_parameter("required_topics", ["all"]).value
-        self._required = (list(topics.CONTRACT) if list(required) == ["all"]
+        self._required = (list(recorded) if list(required) == ["all"]
                           else [topics.BY_NAME[name] for name in required])
         self._complete_at: float | None = None
         self._executor = EventsExecutor()

@@ -5,7 +5,8 @@ A ``rclpy.lifecycle`` node (REP-2002 managed node):
 - construction declares the parameters: only the keys its core reads, each with a descriptor (unit, source,
   range, read_only for the vehicle geometry: edtsc_common.ros_params), so ``ros2 param list`` and ``ros2 param
   describe`` work on an unconfigured node; ``ros2 param set`` is validated against the core's typed parameters
-  and applied between two steps, or refused with the reason naming the key;
+  and applied to the running core between two steps with its state kept (edtsc_common.retune), or refused with
+  the reason naming the key (a key that changes the node's topics, START_UP_KEYS, at start-up only);
 - **configure**: reads them, warms a throw-away core up (signals.WARM_UP_IMU) and builds the core;
 - **activate**: opens the endpoints the spec lists; per step it calls ``core.step`` with the step's inputs,
   publishes the outputs and reports the spec's health status on /diagnostics. Under ``sync.policy latest`` each
@@ -43,17 +44,21 @@ from edtsc_common.errors import EdtscError, ParameterError
 from edtsc_common.health import OK, input_health
 from edtsc_common.local_bus import LocalBus
 from edtsc_common.node_specs import NodeSpec, by_name
+from edtsc_common.retune import retune
 from edtsc_common.ros_node import StepNode, run_node
 from edtsc_common.ros_params import declare_core_parameters
 from edtsc_common.run import CONTROL_PERIOD, STEP_NS
+from edtsc_common.signals import MotorCurrent
 from edtsc_common.stamp_sync import POLICIES
-from edtsc_common.topics import VOLTAGE
+from edtsc_common.topics import CURRENT, VOLTAGE
 from edtsc_common.watchdog import InputWatchdog
 
 __all__ = ["NODE_KEYS", "CoreNode", "endpoint_options", "node_main"]
 
 # the node's own settings (config/car.yaml), declared beside the keys its core reads; fixed after start-up
 NODE_KEYS = ("qos.profile", "sync.policy", "sync.max_age", "watchdog.input_timeout", "watchdog.report_period")
+# core keys that choose the node's shape (its topics), not a value of a step: refused at run time
+START_UP_KEYS = ("scenario.name", "command.interface")
 
 
 class CoreNode(LifecycleNodeMixin, StepNode):
@@ -77,7 +82,13 @@ class CoreNode(LifecycleNodeMixin, StepNode):
         self._sim_now = -1
         autostart = self.declare_parameter("autostart", True).value
         self._config, self._values = declare_core_parameters(self, spec.core_factory(), extra_keys=NODE_KEYS)
+        # the outputs follow command.interface (the integrator's current set-points), fixed at start-up
+        self._outputs = spec.outputs_for(self._values)
+        self._output_names = tuple(topic.name for topic in self._outputs)
+        self._single_output = len(self._outputs) == 1
         self._pending_values: dict[str, Any] | None = None
+        self._pending: tuple[Any, Any] | None = None  # (pristine core on the old values, on the pending ones)
+        self._pending_changes: dict[str, Any] = {}
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.engaged = True
         if spec.engageable:  # the integrator: no correction until engaged (module docstring)
@@ -186,7 +197,9 @@ class CoreNode(LifecycleNodeMixin, StepNode):
         stamp = max(self._trigger_stamp, self._last_stamp)
         self._timer_stepping = True
         try:
-            outputs = self.compute(dict(self._received), CONTROL_PERIOD)  # one timer period since the last
+            if not self._stamp_clock:  # one timer period since the last step (the synchronised dt otherwise)
+                self._core.set_dt(CONTROL_PERIOD)
+            outputs = self.compute(dict(self._received))
         finally:
             self._timer_stepping = False
         for topic_name, value in outputs:
@@ -225,6 +238,8 @@ class CoreNode(LifecycleNodeMixin, StepNode):
             shafts = (feedback.speed_left, feedback.speed_right) if feedback is not None else None
             self.publish_output(VOLTAGE.name, max(self._last_stamp, 0),
                                 zero_torque_command(self._core.params, speed, shafts))
+            if CURRENT.name in self._output_names:  # a torque-controlled inverter: zero current is zero torque
+                self.publish_output(CURRENT.name, max(self._last_stamp, 0), MotorCurrent(left=0.0, right=0.0))
         self.close_endpoints()
         return TransitionCallbackReturn.SUCCESS
 
@@ -244,24 +259,34 @@ class CoreNode(LifecycleNodeMixin, StepNode):
         changes = {p.name: p.value for p in parameters if p.name in self._values}
         if not changes:
             return SetParametersResult(successful=True)
-        if set(changes) & set(NODE_KEYS) or "scenario.name" in changes:
+        if set(changes) & set(NODE_KEYS) or set(changes) & set(START_UP_KEYS):
             return SetParametersResult(successful=False, reason=f"{', '.join(sorted(changes))}: set at start-up only")
+        make_core = self._spec.core_factory()
+        merged = {**self._pending_changes, **changes}  # several sets before one step: all of them
         try:
-            values = self._config.with_values(changes, origin="ros2 param set").values_dict()
-            self._spec.core_factory()(values)  # the core's own checks: one line naming the key
+            values = self._config.with_values(merged, origin="ros2 param set").values_dict()
+            after = make_core(values)  # the core's own checks: one line naming the key
         except EdtscError as exc:
             return SetParametersResult(successful=False, reason=str(exc))
-        self._pending_values = values
+        # the two pristine cores whose differences are the change (edtsc_common.retune), built here, outside a step
+        before = self._pending[0] if self._pending is not None else make_core(self._values)
+        self._pending_values, self._pending, self._pending_changes = values, (before, after), merged
         return SetParametersResult(successful=True)
 
     def _apply_pending_values(self) -> None:
-        """Between two steps: rebuild the core on the changed parameters. Its state starts afresh (an estimator
-        re-converges, a controller's integral restarts from zero): the cores derive their discretisations from
-        the parameters, so a new core is the one consistent way to apply any of them."""
+        """Between two steps: the changed parameters into the running core, its state kept (an integral goes on,
+        a filter keeps its memory, the RLS its theta and P): :func:`edtsc_common.retune.retune` copies exactly the
+        attributes in which a core built on the new values differs from one built on the old. The core's measured
+        step (set_dt) is then re-derived from the configured one, so every coefficient matches its ``dt``."""
         self._values, self._pending_values = self._pending_values, None
         self._config = self._config.with_values(self._values, origin="ros2 param set")
+        (before, after), self._pending, self._pending_changes = self._pending, None, {}
         if self._core is not None:
-            self._core = self._spec.core_factory()(self._values)
+            retune(self._core, before, after)
+            self._core.set_dt(CONTROL_PERIOD)
+            hook = getattr(self._core, "after_retune", None)
+            if hook is not None:
+                hook()
             self._apply_engagement()
 
     # --- the step ----------------------------------------------------------------------------------------------

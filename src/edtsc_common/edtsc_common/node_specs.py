@@ -74,6 +74,25 @@ class NodeSpec:
     # publishes on every control period whatever arrives (issue 15): its core takes None for an input not received
     # and a keyword now_ns [ns], the node's clock (the integrator: edtsc_control.fallback)
     every_period: bool = False
+    # with command.interface current (config/car.yaml): the inputs and outputs instead of ``inputs``/``outputs``
+    # (None: the same). The integrator adds /motors/current_command, the plant takes it, the recorder records it.
+    current_inputs: tuple[tuple[str, Topic], ...] | None = None
+    current_outputs: tuple[Topic, ...] | None = None
+
+    def inputs_for(self, values: Mapping[str, Any] | None) -> tuple[tuple[str, Topic], ...]:
+        """The same-step inputs with parameter ``values`` (None: the voltage interface)."""
+        if self.current_inputs is not None and T.command_interface(values) == "current":
+            return self.current_inputs
+        return self.inputs
+
+    def outputs_for(self, values: Mapping[str, Any] | None) -> tuple[Topic, ...]:
+        """The outputs with parameter ``values`` (None: the voltage interface), in publish order."""
+        if self.current_outputs is not None and T.command_interface(values) == "current":
+            return self.current_outputs
+        return self.outputs
+
+    def publishes_for(self, values: Mapping[str, Any] | None) -> tuple[str, ...]:
+        return tuple(topic.name for topic in self.outputs_for(values))
 
     @property
     def argument_names(self) -> tuple[str, ...]:
@@ -83,7 +102,7 @@ class NodeSpec:
     def subscribes(self, values: Mapping[str, Any] | None = None) -> tuple[str, ...]:
         """Topic names subscribed with these parameter ``values`` (None: every input enabled)."""
         previous = (p.topic.name for p in self.previous_step_inputs if values is None or p.enabled(values))
-        return (*(topic.name for _, topic in self.inputs), *previous)
+        return (*(topic.name for _, topic in self.inputs_for(values)), *previous)
 
     @property
     def publishes(self) -> tuple[str, ...]:
@@ -123,7 +142,8 @@ def _integrator_status(core: Any, _result: Any) -> Status:
 NODES: tuple[NodeSpec, ...] = (
     # The plant publishes the chain's inputs, runs the command of step k, then reports it (/sim/step_timing, last)
     NodeSpec("plant", "edtsc_plant", "plant_node", inputs=(("command", T.VOLTAGE),),
-             outputs=(T.CLOCK, T.IMU, T.WHEELS, T.MOTOR_FEEDBACK, T.DRIVER, T.GROUND_TRUTH, T.STEP_TIMING)),
+             outputs=(T.CLOCK, T.IMU, T.WHEELS, T.MOTOR_FEEDBACK, T.DRIVER, T.GROUND_TRUTH, T.STEP_TIMING),
+             current_inputs=(("command", T.CURRENT),)),
     NodeSpec("torque_observer", "edtsc_estimators", "torque_observer_node",
              inputs=(("feedback", T.MOTOR_FEEDBACK), ("wheels", T.WHEELS), ("imu", T.IMU), ("driver", T.DRIVER)),
              previous_step_inputs=(PreviousStepInput("lateral", T.LATERAL, "torque_observer.lateral_input"),),
@@ -149,12 +169,13 @@ NODES: tuple[NodeSpec, ...] = (
                      ("feedback", T.MOTOR_FEEDBACK), ("wheels", T.WHEELS)),
              # feedback: the shaft speeds of the command gate's window; wheels: the zero-torque fallback's speeds
              outputs=(T.VOLTAGE, T.FIS), make_core="edtsc_control.factory:make_voltage_integrator", trigger="yaw",
-             engageable=True, every_period=True,
+             engageable=True, every_period=True, current_outputs=(T.VOLTAGE, T.FIS, T.CURRENT),
              warm_up=(W.WARM_UP_DRIVER, W.WARM_UP_YAW, W.WARM_UP_SLIP, W.WARM_UP_TRACTION, W.WARM_UP_FEEDBACK,
                       W.WARM_UP_WHEELS),
              status=_integrator_status),
     NodeSpec("recorder", "edtsc_bringup", "recorder_node",
-             inputs=tuple((topic.name, topic) for topic in T.CONTRACT), outputs=()),
+             inputs=tuple((topic.name, topic) for topic in T.CONTRACT), outputs=(),
+             current_inputs=tuple((topic.name, topic) for topic in T.contract({"command.interface": "current"}))),
 )
 
 

@@ -39,7 +39,7 @@ PROFILES = ("lockstep", "car")
 Role = str  # "sensor" | "internal" | "command"
 
 SENSOR_TOPICS = frozenset(t.name for t in (topics.IMU, topics.WHEELS, topics.MOTOR_FEEDBACK, topics.DRIVER))
-COMMAND_TOPICS = frozenset({topics.VOLTAGE.name})
+COMMAND_TOPICS = frozenset({topics.VOLTAGE.name, topics.CURRENT.name})  # the motor set-points, either interface
 
 LOCKSTEP_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=1000,
                           durability=DurabilityPolicy.TRANSIENT_LOCAL)

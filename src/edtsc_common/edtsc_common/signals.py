@@ -55,6 +55,15 @@ class MotorVoltage:
 
 
 @dataclass(slots=True)
+class MotorCurrent:
+    """Current (torque) set-points of the rear motors (command.interface current; edtsc_msgs/MotorCurrent)."""
+
+    left: float  # [A] phase current set-point I*, + = drive forward
+    right: float  # [A]
+    limits: int = 0  # [-] bit set: 1 left / 2 right clamped to +-motor.max_current, 4 non-finite input (0 A sent)
+
+
+@dataclass(slots=True)
 class TractionEstimate:
     reaction_torque_left: float  # [N m] T_R at the motor shaft
     reaction_torque_right: float

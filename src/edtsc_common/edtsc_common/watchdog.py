@@ -48,6 +48,13 @@ class InputWatchdog:
         """The inputs older than their timeout at ``now_ns``, in the order they were declared."""
         return tuple(name for name, timeout in self._timeouts.items() if now_ns - self._last_good[name] > timeout)
 
+    def set_timeouts(self, timeouts: Mapping[str, int]) -> None:
+        """New timeouts [ns] for the inputs watched (a parameter change), their last good samples kept."""
+        for name, timeout in timeouts.items():
+            if name not in self._timeouts or not timeout > 0:
+                raise ValueError(f"timeout of input '{name}': not watched, or not > 0 ns ({timeout!r})")
+        self._timeouts.update(timeouts)
+
     def restart(self, now_ns: int) -> None:
         """Start watching afresh (a node re-activated, a clock that jumped back on a bag loop)."""
         self._last_good = dict.fromkeys(self._timeouts, now_ns)

@@ -19,6 +19,23 @@ correction V - V_diff, which is converted at Z(v), the rate at which the voltage
 so a torque-controlled inverter receives the currents that the voltage-driven motor reaches once its wheel has
 settled, and the same gains mean the same yaw moment on either interface. The torque set-point is K_t I*
 (eq. 1's torque law T_m = K_t I).
+
+Both motors together (:func:`current_setpoints`, what the integrator sends): the first term is taken on the
+common parts only, the mean V_diff (= the driver's V_cmd, eqs 42-44 split it antisymmetrically) at the mean
+measured shaft speed, and the differential action's per-motor split goes with the corrections:
+
+    I*_i = (mean(V_diff) - K_b mean(omega_m)) / R + (V_i - V_diff,i) / Z(v).
+
+Why: eq. 1's first term per motor, at each motor's own measured speed, is a speed feedback of gain K_b / R
+(57 A per rad/s) sampled at the 200 Hz control rate with one step of delay, on a shaft whose own mechanical rate
+is K_t K_b / (R J) = 1060 1/s (J = 0.027 kg m^2, eq. 3): K_t K_b dt / (R J) = 5.3 > 2, so a wheel's speed
+oscillation grows every step. Measured in closed loop (dlc100, fis): the per-motor form limit-cycled between
++-400 A within 0.25 s. (On the voltage interface the same back-EMF damping acts continuously, in the motor
+itself.) The common term has no such feedback: the driver's V_cmd is K_b mean(omega_m) + throttle R I_max of the
+same measured speeds (the driver model), so it is the pedal's current exactly. The differential action's split
+matches the motors' back-EMFs to the wheels' kinematic speeds in a turn, so on the voltage interface it drives
+no steady current difference: on the current interface it is an equal split of the drive current (an open
+differential in torque), and the corrections alone make the difference, at Z(v).
 """
 
 from __future__ import annotations
@@ -27,7 +44,7 @@ import math
 
 from edtsc_common.scalar import clamp
 
-__all__ = ["current_setpoint"]
+__all__ = ["current_setpoint", "current_setpoints"]
 
 
 def current_setpoint(voltage: float, differential_voltage: float, motor_speed: float, *, back_emf_constant: float,
@@ -61,3 +78,32 @@ def current_setpoint(voltage: float, differential_voltage: float, motor_speed: f
     base = (differential_voltage - back_emf_constant * motor_speed) / resistance
     correction = (voltage - differential_voltage) / volts_per_ampere
     return clamp(base + correction, -max_current, max_current)
+
+
+def current_setpoints(voltages: tuple[float, float], differential: tuple[float, float],
+                      motor_speeds: tuple[float, float], *, back_emf_constant: float, resistance: float,
+                      volts_per_ampere: float, max_current: float) -> tuple[float, float]:
+    """I*_l, I*_r [A] of both motors (module docstring: the common term at the mean speed).
+
+    Parameters
+    ----------
+    voltages : (2,) tuple of float
+        V_l, V_r [V], the integrator's gated command.
+    differential : (2,) tuple of float
+        V_diff,l, V_diff,r [V], the differential action (eqs 42-44).
+    motor_speeds : (2,) tuple of float
+        omega_m,l, omega_m,r [rad/s], the measured shaft speeds.
+    back_emf_constant, resistance, volts_per_ampere, max_current
+        As :func:`current_setpoint`.
+
+    Returns
+    -------
+    tuple of float
+        Each within [-I_max, I_max]; NaN where an input is non-finite.
+    """
+    common_voltage = 0.5 * (differential[0] + differential[1])
+    common_speed = 0.5 * (motor_speeds[0] + motor_speeds[1])
+    kwargs = dict(back_emf_constant=back_emf_constant, resistance=resistance, volts_per_ampere=volts_per_ampere,
+                  max_current=max_current)
+    return (current_setpoint(common_voltage + voltages[0] - differential[0], common_voltage, common_speed, **kwargs),
+            current_setpoint(common_voltage + voltages[1] - differential[1], common_voltage, common_speed, **kwargs))

@@ -11,6 +11,7 @@ from typing import Any
 
 from edtsc_common.errors import ParameterError
 from edtsc_common.run import CONTROL_PERIOD, MODES
+from edtsc_common.topics import command_interface
 from edtsc_control.fallback import FallbackParams
 from edtsc_control.integrator import VoltageIntegrator
 from edtsc_control.params import ControlParams
@@ -34,4 +35,5 @@ def make_voltage_integrator(values: Mapping[str, Any]) -> VoltageIntegrator:
     if mode not in MODES:
         raise ParameterError(f"run.mode: must be one of {', '.join(MODES)}, got {mode!r}")
     return VoltageIntegrator(ControlParams.from_values(values), mode=mode, dt=CONTROL_PERIOD,
-                             fallback=FallbackParams.from_values(values, prefix="fallback"), watch_wheels=True)
+                             fallback=FallbackParams.from_values(values, prefix="fallback"), watch_wheels=True,
+                             interface=command_interface(values))

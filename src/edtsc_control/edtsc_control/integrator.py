@@ -82,6 +82,10 @@ Per 5 ms step, from /driver/input, /control/yaw, /control/slip and /estimation/t
    no-slip speed of the measured shaft speeds when that is not usable. Which limit bound is
    ``FisOutput.gate_limits`` (GateFlags.bits); the gate also replaces any non-finite command by zero torque, so
    no non-finite value reaches a motor.
+6. With ``command.interface: current`` (a torque-controlled inverter, config/car.yaml), the gated command is
+   also turned into per-motor current set-points (/motors/current_command, MotorCurrent) through the motor model
+   (eqs 1-2, :mod:`edtsc_control.current_command`): the same control law, the same yaw moment at steady state;
+   the SIL plant then tracks those instead of the volts (edtsc_plant/current_loop.py).
 
 Faults (issue 15): every input goes through an :class:`~edtsc_common.watchdog.InputWatchdog` on the node's clock
 (``now_ns``; by default the step count times dt, which is the stamp in lockstep), and the command through the
@@ -104,6 +108,7 @@ from edtsc_common.scalar import clamp
 from edtsc_common.signals import (
     DriverInput,
     FisOutput,
+    MotorCurrent,
     MotorFeedback,
     MotorVoltage,
     SlipControl,
@@ -113,6 +118,7 @@ from edtsc_common.signals import (
 )
 from edtsc_common.watchdog import InputWatchdog
 from edtsc_control.command_gate import CommandGate, GateLimits
+from edtsc_control.current_command import current_setpoints
 from edtsc_control.differential import differential_voltages
 from edtsc_control.fallback import FallbackChain, FallbackLevel, FallbackParams
 from edtsc_control.fis import MamdaniFis
@@ -144,11 +150,17 @@ class VoltageIntegrator:
     """Builds /motors/voltage_command (and /control/fis) from the driver and the controllers."""
 
     def __init__(self, params: ControlParams, *, mode: str, dt: float = 0.005,
-                 fallback: FallbackParams | None = None, watch_wheels: bool = False) -> None:
+                 fallback: FallbackParams | None = None, watch_wheels: bool = False,
+                 interface: str = "voltage") -> None:
         """``fallback``: the chain's parameters (None: config/'s defaults); ``watch_wheels``: the rear wheel
-        speeds are an input (the node graph's integrator; a unit test may leave them out)."""
+        speeds are an input (the node graph's integrator; a unit test may leave them out); ``interface``
+        (``command.interface``): ``current`` adds the current set-points to :meth:`step`'s outputs (step 6 of
+        the module docstring)."""
         if not dt > 0.0:
             raise ValueError(f"dt must be > 0, got {dt!r}")
+        if interface not in ("voltage", "current"):
+            raise ValueError(f"interface must be voltage or current, got {interface!r}")
+        self.interface = interface
         self.fallback_params = fallback if fallback is not None else FallbackParams.from_values(
             _default_values(), prefix="fallback")
         self.fallback = FallbackChain(self.fallback_params, dt=dt)
@@ -172,6 +184,9 @@ class VoltageIntegrator:
         self._max_steering = params.integrator.max_steering_angle
         self._supply = motor.supply_voltage
         self._resistance = motor.resistance
+        self._back_emf = motor.back_emf_mechanical
+        self._max_current = motor.max_current
+        self.last_current = MotorCurrent(left=0.0, right=0.0)
         # Z(v) = R + slip_term |v|, slip_term = K_b K_t / (C_x G^2 r^2) [ohm s/m]
         self._slip_term = (motor.back_emf_mechanical * motor.torque_constant
                            / (params.integrator.longitudinal_slip_stiffness * motor.gear_ratio**2
@@ -230,6 +245,12 @@ class VoltageIntegrator:
             self.dt = dt
             self.fallback.set_dt(dt)
             self.gate.set_step_scale(dt / self.configured_dt)
+
+    def after_retune(self) -> None:
+        """After a parameter change applied in place (edtsc_common.retune): the input watchdog, built at the first
+        step, takes the new ``fallback.input_timeout``; its samples are kept."""
+        if self.watchdog is not None:
+            self.watchdog.set_timeouts(dict.fromkeys(self._watched, self.fallback_params.input_timeout_ns))
 
     def schedule(self, speed: float) -> float:
         """The speed schedule's factor (v_s / max(|v|, v_min))^p [-] on the FIS's yaw input."""
@@ -303,7 +324,33 @@ class VoltageIntegrator:
         fis.gate_limits = flags.bits  # a new FisOutput each step (control_step)
         self.last_command = MotorVoltage(left=left, right=right)
         self.last_fis = fis
+        if self.interface == "current":
+            self.last_current = self._current_command(reference, motor_speed, z)
+            return self.last_command, self.last_fis, self.last_current
         return self.last_command, self.last_fis
+
+    def _current_command(self, reference: tuple[float, float], motor_speed: tuple[float, float],
+                         z: float) -> MotorCurrent:
+        """Step 6 (``interface`` current): the gated command as current set-points I* [A] through the motor model
+        (eqs 1-2, :func:`~edtsc_control.current_command.current_setpoints`): the common part of V_diff (the
+        gate's reference) at the mean shaft speed over R, each correction V - V_diff over Z(v);
+        |I*| <= motor.max_current. A non-finite input (no shaft speed, no speed for Z) sends 0 A, zero torque,
+        flagged."""
+        command = self.last_command
+        limit = self._max_current
+        volts = (command.left, command.right)
+        base = tuple(b if math.isfinite(b) else v for b, v in zip(reference, volts, strict=True))
+        setpoints = current_setpoints(volts, base, motor_speed, back_emf_constant=self._back_emf,
+                                      resistance=self._resistance, volts_per_ampere=z, max_current=limit)
+        out, bits = [0.0, 0.0], 0
+        for i, amps in enumerate(setpoints):
+            if not math.isfinite(amps):
+                bits |= 4
+                continue
+            if abs(amps) >= limit:
+                bits |= 1 << i
+            out[i] = amps
+        return MotorCurrent(left=out[0], right=out[1], limits=bits)
 
     def control_step(self, driver: DriverInput | None, yaw: YawControl | None, slip: SlipControl | None,
                      traction: TractionEstimate | None, wheels: WheelSpeeds | None = None, *,

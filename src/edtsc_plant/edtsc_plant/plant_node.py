@@ -2,7 +2,8 @@
 
 Publishes, once per 5 ms control step k (header stamp t_k = k * 5 ms, sim time): /clock, /imu/data,
 /wheels/speed, /motors/feedback, /driver/input, /sim/ground_truth, and /sim/step_timing once the step's command
-is applied. Subscribes only to /motors/voltage_command: the one input that moves the car.
+is applied. Subscribes only to /motors/voltage_command, the one input that moves the car (with
+``command.interface: current`` to /motors/current_command instead: torque-controlled inverters, current_loop.py).
 
 Clock modes (parameter run.clock):
 - lockstep: step k+1 is integrated only when the command stamped t_k has arrived (bounded wait: run.command_timeout,
@@ -95,11 +96,13 @@ class PlantNode(StepNode):
         truth_publisher, _ = self._step_publishers[topics.GROUND_TRUTH.name]
         truth_serialize = FastSerializer(topics.GROUND_TRUTH, frame_id="map").serialize  # world frame
         self._step_publishers[topics.GROUND_TRUTH.name] = (truth_publisher, truth_serialize)
-        self._command_deserializer = FastDeserializer(topics.VOLTAGE)
+        # command.interface: the volts, or a torque-controlled inverter's current set-points (simulator.step)
+        command_topic = topics.command_topic(values)
+        self._command_deserializer = FastDeserializer(command_topic)
         self._done_pub = self.create_publisher(UInt64, topics.DONE, LATCHED_QOS)
         # the command's QoS follows qos.profile (a bare ros2 run of the core nodes publishes it volatile: 'car')
-        self.create_subscription(message_class(topics.VOLTAGE.msgtype), topics.VOLTAGE.name, self._on_command,
-                                 subscription_qos(topics.VOLTAGE.name, profile_of(values)), raw=True)
+        self.create_subscription(message_class(command_topic.msgtype), command_topic.name, self._on_command,
+                                 subscription_qos(command_topic.name, profile_of(values)), raw=True)
         self._published_at = 0.0
         self._pending_timing: tuple[StepTiming, int] | None = None  # the last applied step's, not yet published
         self._background = BackgroundPublisher()  # the recorder-only topics: clock, ground truth, step timing

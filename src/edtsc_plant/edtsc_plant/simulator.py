@@ -33,8 +33,17 @@ import numpy as np
 
 from edtsc_common.errors import ParameterError
 from edtsc_common.run import CONTROL_PERIOD
-from edtsc_common.signals import DriverInput, GroundTruth, ImuReading, MotorFeedback, MotorVoltage, WheelSpeeds
+from edtsc_common.signals import (
+    DriverInput,
+    GroundTruth,
+    ImuReading,
+    MotorCurrent,
+    MotorFeedback,
+    MotorVoltage,
+    WheelSpeeds,
+)
 from edtsc_plant import model as m
+from edtsc_plant.current_loop import deadbeat_voltage
 from edtsc_plant.driver import Driver
 from edtsc_plant.integrator import rk4_advance
 from edtsc_plant.params import PlantParams
@@ -137,16 +146,18 @@ class PlantSimulator:
             self._truth = self._build_truth()
         return self._truth
 
-    def step(self, command: MotorVoltage, yaw_moment: float | None = None) -> None:
+    def step(self, command: MotorVoltage | MotorCurrent, yaw_moment: float | None = None) -> None:
         """Apply ``command`` over [t_k, t_k+1) (zero-order hold, RK4 substeps of the twin-track model) and
         prepare step k+1's sensors, driver input and ground truth.
 
         Parameters
         ----------
-        command : MotorVoltage
+        command : MotorVoltage or MotorCurrent
             ``left`` (RL motor) and ``right`` (RR motor) terminal voltages [V]. A non-finite value is applied
             as that motor's zero-torque voltage (:meth:`zero_torque_command`) and counted in
-            :attr:`rejected_commands` (non-finite values never reach a motor).
+            :attr:`rejected_commands` (non-finite values never reach a motor). A MotorCurrent
+            (``command.interface: current``) holds current set-points [A] instead, which the inverter's current
+            loop turns into this step's voltages (:meth:`inverter_voltages`; a non-finite one is 0 A, counted).
         yaw_moment : float or None
             N_z [N m] about +z: required with ``plant.ideal_yaw_moment`` and refused without it (the ideal
             actuator's moment, applied straight to the body over the same interval).
@@ -162,6 +173,8 @@ class PlantSimulator:
         PlantDivergedError
             If the integrated state becomes non-finite (the state of step k is kept).
         """
+        if isinstance(command, MotorCurrent):
+            command = self.inverter_voltages(command)
         left = command.left
         right = command.right
         if not (math.isfinite(left) and math.isfinite(right)):
@@ -190,6 +203,20 @@ class PlantSimulator:
         self._u_next[:] = u
         self._step += 1
         self._prepare()
+
+    def inverter_voltages(self, command: MotorCurrent) -> MotorVoltage:
+        """The voltages [V] of this step by which the torque-controlled inverters track the current set-points
+        (edtsc_plant/current_loop.py, on the true phase currents and shaft speeds; a non-finite set-point is 0 A,
+        counted in :attr:`rejected_commands`)."""
+        motor = self.params.motor
+        x = self._x
+        if not (math.isfinite(command.left) and math.isfinite(command.right)):
+            self.rejected_commands += 1
+        volts = [deadbeat_voltage(setpoint, float(x[m.CURRENT + j]), float(x[m.OMEGA + 2 + j]) / motor.gear_ratio,
+                                  back_emf_constant=motor.back_emf_mechanical, resistance=motor.resistance,
+                                  inductance=motor.inductance, period=self._period, max_current=motor.max_current)
+                 for j, setpoint in enumerate((command.left, command.right))]
+        return MotorVoltage(left=volts[0], right=volts[1])
 
     def zero_torque_command(self) -> MotorVoltage:
         """The motors' zero-torque voltages K_b omega_m [V] at the current true shaft speeds (RL, RR).

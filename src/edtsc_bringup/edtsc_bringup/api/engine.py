@@ -38,6 +38,15 @@ CHAIN = step_order(core_nodes(), PLANT_CHAIN_OUTPUTS)
 # plant's report on the applied command (/sim/step_timing, published once the command is applied)
 RECORD_ORDER = (*(t for t in PLANT.outputs if t is not topics.STEP_TIMING),
                 *(t for spec in CHAIN for t in spec.outputs), topics.STEP_TIMING)
+
+
+def record_order(values) -> tuple[topics.Topic, ...]:
+    """RECORD_ORDER with parameter ``values``: the integrator's current set-points after its other outputs with
+    ``command.interface: current`` (node_specs ``current_outputs``); RECORD_ORDER itself otherwise."""
+    if topics.command_interface(values) == "voltage":
+        return RECORD_ORDER
+    return (*(t for t in PLANT.outputs if t is not topics.STEP_TIMING),
+            *(t for spec in CHAIN for t in spec.outputs_for(values)), topics.STEP_TIMING)
 # with the ideal actuator, the lateral estimator's motor feedback carries the applied moment (IdealMomentFeedback)
 _SEEN_FEEDBACK = "ideal actuator: feedback as the lateral estimator sees it"
 
@@ -54,7 +63,7 @@ def _chain(loop: ClosedLoop, values, *, ideal: bool = False,
     return tuple(
         (loop.core(spec.name).step, tuple(source(spec, t) for _, t in spec.inputs),
          tuple(p.topic.name if p.enabled(values) else "" for p in spec.previous_step_inputs),
-         tuple(t.name for t in spec.outputs))
+         tuple(t.name for t in spec.outputs_for(values)))
         for spec in CHAIN)
 
 
@@ -72,7 +81,8 @@ def closed_loop_steps(loop: ClosedLoop, values, *, max_steps: int | None = None,
     ideal_feedback = IdealMomentFeedback(plant.params) if ideal else None
     chain = _chain(loop, values, ideal=ideal)
     imu_, wheels_, feedback_, driver_ = (t.name for t in PLANT_CHAIN_OUTPUTS)
-    truth_, voltage_, yaw_ = topics.GROUND_TRUTH.name, topics.VOLTAGE.name, topics.YAW.name
+    # the plant takes the volts, or with command.interface current the current set-points (its inverter's loop)
+    truth_, voltage_, yaw_ = topics.GROUND_TRUTH.name, topics.command_topic(values).name, topics.YAW.name
     previous: dict[str, Any] = {}  # topic -> value of the previous step: the previous-step inputs' source
     while not plant.finished and (max_steps is None or plant.step_index < max_steps):
         k = plant.step_index
@@ -108,12 +118,13 @@ def run_inprocess(config: Config, *, out: Path, progress: Callable[[float, float
     max_steps = round(loop.run.duration / CONTROL_PERIOD) if loop.run.duration > 0 else None
     if faults:
         return _run_faulted(config, loop, out=out, progress=progress, faults=faults, max_steps=max_steps)
-    bag = BagRecorder(out, custom=run_custom_data(config, "inprocess"))
-    write_step = bag.step_writer([t.name for t in RECORD_ORDER])
+    order = record_order(values)
+    bag = BagRecorder(out, topics=topics.contract(values), custom=run_custom_data(config, "inprocess"))
+    write_step = bag.step_writer([t.name for t in order])
     clock = CLOCK_STRUCT.pack
     # one serialiser per topic after /clock (ground truth in the world frame)
     packers = tuple((t.name, FastSerializer(t, frame_id="map" if t is topics.GROUND_TRUTH else "base_link").serialize)
-                    for t in RECORD_ORDER[1:])
+                    for t in order[1:])
     timing_ = topics.STEP_TIMING.name
     # Everything built so far (modules, cores, numba dispatchers) lives for the whole run: moved out of the
     # collector's sight, a full collection no longer walks it (docs/measurements.md)
@@ -206,10 +217,11 @@ def _run_faulted(config: Config, loop: ClosedLoop, *, out: Path, progress, fault
 
     values = config.values_dict()
     plant = loop.plant
-    bag = BagRecorder(out, custom={**run_custom_data(config, "inprocess"),
-                                   "edtsc.faults": json.dumps([f.text for f in faults])})
+    order = record_order(values)
+    custom = {**run_custom_data(config, "inprocess"), "edtsc.faults": json.dumps([f.text for f in faults])}
+    bag = BagRecorder(out, topics=topics.contract(values), custom=custom)
     packers = {t.name: FastSerializer(t, frame_id="map" if t is topics.GROUND_TRUTH else "base_link").serialize
-               for t in RECORD_ORDER[1:]}
+               for t in order[1:]}
     clock_, timing_, diagnostics_ = topics.CLOCK.name, topics.STEP_TIMING.name, topics.DIAGNOSTICS.name
     started = time.perf_counter()
     stage = FaultStage(faults, seed=loop.run.seed, dt=CONTROL_PERIOD)
@@ -219,7 +231,7 @@ def _run_faulted(config: Config, loop: ClosedLoop, *, out: Path, progress, fault
             stamp = step_stamp_ns(k)
             published[timing_] = StepTiming(step=k, command_age=0.0, deadline_missed=False, command_step=k)
             bag.write(clock_, ENCAPSULATION + CLOCK_STRUCT.pack(*divmod(stamp, 1_000_000_000)), stamp)
-            for name in RECORD_ORDER[1:]:
+            for name in order[1:]:
                 if name.name in published:
                     bag.write(name.name, packers[name.name](stamp, published[name.name]), stamp)
             if statuses:

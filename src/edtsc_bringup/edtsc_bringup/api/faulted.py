@@ -80,7 +80,7 @@ def faulted_loop_steps(loop: ClosedLoop, values, stage: FaultStage, *, max_steps
     watches = {spec.name: _Watch(spec, timeout_ns) for spec in CHAIN if spec.name != TOLERANT}
     integrator_reported: tuple[int, str] | None = None
     plant_topics = tuple(t.name for t in PLANT_CHAIN_OUTPUTS)
-    voltage_ = topics.VOLTAGE.name
+    voltage_ = topics.command_topic(values).name  # the plant's set-points: volts, or currents (command.interface)
     previous: dict[str, Any] = {}  # what was delivered last step: the previous-step inputs' source
     while not plant.finished and (max_steps is None or plant.step_index < max_steps):
         k = plant.step_index

@@ -61,7 +61,7 @@ def expected_endpoints(values: Mapping[str, Any] | None = None, compose: str = "
     not over DDS, and the stack reads each topic from outside it once (its bus bridge)."""
     counts: dict[str, list[int]] = {}
     for spec in GRAPH:
-        for name in spec.publishes:
+        for name in spec.publishes_for(values):
             counts.setdefault(name, [0, 0])[0] += 1
         if compose == "stack" and spec.make_core is not None:
             continue
