@@ -152,19 +152,15 @@ class VoltageIntegrator:
     def __init__(self, params: ControlParams, *, mode: str, dt: float = 0.005,
                  fallback: FallbackParams | None = None, watch_wheels: bool = False,
                  interface: str = "voltage") -> None:
-        """``fallback``: the chain's parameters (None: config/'s defaults); ``watch_wheels``: the rear wheel
-        speeds are an input (the node graph's integrator; a unit test may leave them out); ``interface``
-        (``command.interface``): ``current`` adds the current set-points to :meth:`step`'s outputs (step 6 of
-        the module docstring)."""
-        if not dt > 0.0:
-            raise ValueError(f"dt must be > 0, got {dt!r}")
-        if interface not in ("voltage", "current"):
-            raise ValueError(f"interface must be voltage or current, got {interface!r}")
-        self.interface = interface
+        """``fallback``: the chain's parameters (None: config/'s defaults); ``watch_wheels``: the rear wheels
+        are an input; ``interface`` current: :meth:`step` adds the current set-points (module docstring, 6)."""
+        if not (dt > 0.0 and interface in ("voltage", "current")):
+            raise ValueError(f"dt must be > 0 and interface voltage or current, got {dt!r}, {interface!r}")
         self.fallback_params = fallback if fallback is not None else FallbackParams.from_values(
             _default_values(), prefix="fallback")
         self.fallback = FallbackChain(self.fallback_params, dt=dt)
-        self.configured_dt = dt  # [s] the period of ``gate.max_voltage_step`` and the default clock
+        # configured_dt [s]: the period of ``gate.max_voltage_step`` and of the default clock
+        self.interface, self.configured_dt = interface, dt
         self._watched = (*LEVEL2_INPUTS, *LEVEL1_INPUTS) if watch_wheels else ("driver", *LEVEL1_INPUTS)
         self._dt_ns = round(dt * 1e9)
         self._steps = 0
@@ -184,8 +180,7 @@ class VoltageIntegrator:
         self._max_steering = params.integrator.max_steering_angle
         self._supply = motor.supply_voltage
         self._resistance = motor.resistance
-        self._back_emf = motor.back_emf_mechanical
-        self._max_current = motor.max_current
+        self._back_emf, self._max_current = motor.back_emf_mechanical, motor.max_current
         self.last_current = MotorCurrent(left=0.0, right=0.0)
         # Z(v) = R + slip_term |v|, slip_term = K_b K_t / (C_x G^2 r^2) [ohm s/m]
         self._slip_term = (motor.back_emf_mechanical * motor.torque_constant
