@@ -56,6 +56,16 @@ class MotorVoltage:
 
 
 @dataclass(slots=True)
+class MotorCurrent:
+    """Current (torque) set-points of the rear motors (command.interface current; edtsc_msgs/MotorCurrent)."""
+
+    left: float  # [A] phase current set-point I*, + = drive forward
+    right: float  # [A]
+    limits: int = 0  # [-] bit set: 1 left / 2 right clamped to +-motor.max_current, 4 non-finite input (0 A sent)
+    run_token: int = 0  # [-] the run's command token (edtsc_common.command_token), as MotorVoltage's
+
+
+@dataclass(slots=True)
 class TractionEstimate:
     reaction_torque_left: float  # [N m] T_R at the motor shaft
     reaction_torque_right: float

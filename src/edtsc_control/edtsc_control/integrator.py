@@ -87,6 +87,10 @@ Per 5 ms step, from /driver/input, /control/yaw, /control/slip and /estimation/t
    no-slip speed of the measured shaft speeds when that is not usable. Which limit bound is
    ``FisOutput.gate_limits`` (GateFlags.bits); the gate also replaces any non-finite command by zero torque, so
    no non-finite value reaches a motor.
+6. With ``command.interface: current`` (a torque-controlled inverter, config/car.yaml), the gated command is
+   also turned into per-motor current set-points (/motors/current_command, MotorCurrent) through the motor model
+   (eqs 1-2, :mod:`edtsc_control.current_command`): the same control law, the same yaw moment at steady state;
+   the SIL plant then tracks those instead of the volts (edtsc_plant/current_loop.py).
 
 Faults (issue 15): every input goes through an :class:`~edtsc_common.watchdog.InputWatchdog` on the node's clock
 (``now_ns``; by default the step count times dt, which is the stamp in lockstep), and the command through the
@@ -109,6 +113,7 @@ from edtsc_common.scalar import clamp
 from edtsc_common.signals import (
     DriverInput,
     FisOutput,
+    MotorCurrent,
     MotorFeedback,
     MotorVoltage,
     SlipControl,
@@ -118,6 +123,7 @@ from edtsc_common.signals import (
 )
 from edtsc_common.watchdog import InputWatchdog
 from edtsc_control.command_gate import CommandGate, GateLimits
+from edtsc_control.current_command import current_setpoints
 from edtsc_control.differential import differential_voltages
 from edtsc_control.fallback import FallbackChain, FallbackLevel, FallbackParams
 from edtsc_control.fis import MamdaniFis
@@ -149,16 +155,20 @@ class VoltageIntegrator:
     """Builds /motors/voltage_command (and /control/fis) from the driver and the controllers."""
 
     def __init__(self, params: ControlParams, *, mode: str, dt: float = 0.005,
-                 fallback: FallbackParams | None = None, watch_wheels: bool = False, run_token: int = 0) -> None:
-        """``fallback``: the chain's parameters (None: config/'s defaults); ``watch_wheels``: the rear wheel
-        speeds are an input (the node graph's integrator; a unit test may leave them out); ``run_token``: stamped
-        on every command (``MotorVoltage.run_token``, edtsc_common.command_token; 0: none)."""
-        if not dt > 0.0:
-            raise ValueError(f"dt must be > 0, got {dt!r}")
+                 fallback: FallbackParams | None = None, watch_wheels: bool = False, run_token: int = 0,
+                 interface: str = "voltage") -> None:
+        """``fallback``: the chain's parameters (None: config/'s defaults); ``watch_wheels``: the rear wheels
+        are an input; ``run_token``: stamped on every command (``MotorVoltage.run_token``,
+        edtsc_common.command_token; 0: none); ``interface`` current: :meth:`step` adds the current set-points
+        (module docstring, 6)."""
+        if not (dt > 0.0 and interface in ("voltage", "current")):
+            raise ValueError(f"dt must be > 0 and interface voltage or current, got {dt!r}, {interface!r}")
         self.run_token = int(run_token)
         self.fallback_params = fallback if fallback is not None else FallbackParams.from_values(
             _default_values(), prefix="fallback")
         self.fallback = FallbackChain(self.fallback_params, dt=dt)
+        # configured_dt [s]: the period of ``gate.max_voltage_step`` and of the default clock
+        self.interface, self.configured_dt = interface, dt
         self._watched = (*LEVEL2_INPUTS, *LEVEL1_INPUTS) if watch_wheels else ("driver", *LEVEL1_INPUTS)
         self._dt_ns = round(dt * 1e9)
         self._steps = 0
@@ -178,6 +188,8 @@ class VoltageIntegrator:
         self._max_steering = params.integrator.max_steering_angle
         self._supply = motor.supply_voltage
         self._resistance = motor.resistance
+        self._back_emf, self._max_current = motor.back_emf_mechanical, motor.max_current
+        self.last_current = MotorCurrent(left=0.0, right=0.0, run_token=self.run_token)
         # Z(v) = R + slip_term |v|, slip_term = K_b K_t / (C_x G^2 r^2) [ohm s/m]
         self._slip_term = (motor.back_emf_mechanical * motor.torque_constant
                            / (params.integrator.longitudinal_slip_stiffness * motor.gear_ratio**2
@@ -225,6 +237,24 @@ class VoltageIntegrator:
         self.reference_rate = 0.0  # r [rad/s^2], filtered d(gamma_des)/dt
         self.filtered_error: float | None = None  # e_f [rad/s]; None until the first step (starts at gamma_err)
         self._previous_reference: float | None = None  # gamma_des of the last step [rad/s]
+
+    def set_dt(self, dt: float) -> None:
+        """The step [s] of the next :meth:`step`: a measured period (``sync.policy latest``, bounded) instead of
+        the configured one. The FIS input shaping's integral S, the reference-rate and error filters, the fallback
+        chain's recovery slew and the gate's slew limit act over it; their state is kept. (The default clock,
+        step count times the configured dt, is only used without ``now_ns``: in lockstep.)"""
+        if not (dt > 0.0 and math.isfinite(dt)):
+            raise ValueError(f"dt must be a positive finite time step, got {dt!r}")
+        if dt != self.dt:
+            self.dt = dt
+            self.fallback.set_dt(dt)
+            self.gate.set_step_scale(dt / self.configured_dt)
+
+    def after_retune(self) -> None:
+        """After a parameter change applied in place (edtsc_common.retune): the input watchdog, built at the first
+        step, takes the new ``fallback.input_timeout``; its samples are kept."""
+        if self.watchdog is not None:
+            self.watchdog.set_timeouts(dict.fromkeys(self._watched, self.fallback_params.input_timeout_ns))
 
     def schedule(self, speed: float) -> float:
         """The speed schedule's factor (v_s / max(|v|, v_min))^p [-] on the FIS's yaw input."""
@@ -306,7 +336,33 @@ class VoltageIntegrator:
         fis.gate_limits = flags.bits  # a new FisOutput each step (control_step)
         self.last_command = MotorVoltage(left=left, right=right, run_token=self.run_token)
         self.last_fis = fis
+        if self.interface == "current":
+            self.last_current = self._current_command(reference, motor_speed, z)
+            return self.last_command, self.last_fis, self.last_current
         return self.last_command, self.last_fis
+
+    def _current_command(self, reference: tuple[float, float], motor_speed: tuple[float, float],
+                         z: float) -> MotorCurrent:
+        """Step 6 (``interface`` current): the gated command as current set-points I* [A] through the motor model
+        (eqs 1-2, :func:`~edtsc_control.current_command.current_setpoints`): the common part of V_diff (the
+        gate's reference) at the mean shaft speed over R, each correction V - V_diff over Z(v);
+        |I*| <= motor.max_current. A non-finite input (no shaft speed, no speed for Z) sends 0 A, zero torque,
+        flagged."""
+        command = self.last_command
+        limit = self._max_current
+        volts = (command.left, command.right)
+        base = tuple(b if math.isfinite(b) else v for b, v in zip(reference, volts, strict=True))
+        setpoints = current_setpoints(volts, base, motor_speed, back_emf_constant=self._back_emf,
+                                      resistance=self._resistance, volts_per_ampere=z, max_current=limit)
+        out, bits = [0.0, 0.0], 0
+        for i, amps in enumerate(setpoints):
+            if not math.isfinite(amps):
+                bits |= 4
+                continue
+            if abs(amps) >= limit:
+                bits |= 1 << i
+            out[i] = amps
+        return MotorCurrent(left=out[0], right=out[1], limits=bits, run_token=self.run_token)
 
     def control_step(self, driver: DriverInput | None, yaw: YawControl | None, slip: SlipControl | None,
                      traction: TractionEstimate | None, wheels: WheelSpeeds | None = None, *,
