@@ -26,6 +26,7 @@ setup(
             "player_node = edtsc_bringup.player_node:main",
             "edtsc_stack = edtsc_bringup.stack_node:main",
             "car_adapter = edtsc_bringup.car_adapter_node:main",
+            "fault_relay_node = edtsc_bringup.fault_relay_node:main",
         ],
     },
 )

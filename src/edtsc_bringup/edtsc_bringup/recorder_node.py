@@ -1,6 +1,8 @@
 """recorder_node: records every contract topic, serialised (no deserialisation), into a rosbag2 MCAP bag.
 
-Parameters: ``output`` (bag directory to create), ``done_timeout`` [s]. The bag's log time of each message is its
+Parameters: ``output`` (bag directory to create), ``done_timeout`` [s], ``custom_data_file`` (YAML of the
+metadata's custom data), ``late_custom_data_files`` (YAML files read when the bag closes, for what is known only
+during the run: the fault relay's lost counts, the launcher's node.kill report), ``required_topics``. The bag's log time of each message is its
 header stamp (sim time), so lockstep bags are deterministic. The node ends by itself once the plant's latched
 /sim/done says N steps were run and every per-step topic holds N messages (or after ``done_timeout``, then the
 bag is marked incomplete and the exit code is 1). Ctrl-C closes the bag too: it stays readable, with metadata.
@@ -62,13 +64,18 @@ class RecorderNode(Node):
                                      raw=True)
         self.create_subscription(UInt64, topics.DONE, self._on_done, LATCHED_QOS)
         self._progress = self.create_publisher(UInt64, topics.RECORDED, 10)
-        self._per_step = [t.name for t in topics.CONTRACT if t.per_step]
         # which topics must hold one message per step for the bag to be complete: all of them in lockstep; in
         # realtime only the plant's (a node that falls behind the wall clock skips steps, by design: what it
         # did publish is all recorded, and edtsc.short_topics says which topics have fewer messages)
         required = self.declare_parameter("required_topics", ["all"]).value
         self._required = (list(topics.CONTRACT) if list(required) == ["all"]
                           else [topics.BY_NAME[name] for name in required])
+        # the progress the lockstep plant waits for (/sim/recorded): every per-step topic, or those named (a faulted
+        # lockstep run: the estimates have gaps, the plant's and the integrator's topics none)
+        progress = self.declare_parameter("progress_topics", ["all"]).value
+        self._per_step = [t.name for t in topics.CONTRACT if t.per_step and (list(progress) == ["all"]
+                                                                            or t.name in progress)]
+        self._late_files = [f for f in self.declare_parameter("late_custom_data_files", [""]).value if f]
         self._complete_at: float | None = None
         self._executor = EventsExecutor()
         self._executor.add_node(self)
@@ -128,8 +135,16 @@ class RecorderNode(Node):
             self.exit_code = 1
             self._close()
 
+    def _late_custom_data(self) -> dict[str, str]:
+        extra: dict[str, str] = {}
+        for name in self._late_files:
+            path = Path(name)
+            if path.is_file():
+                extra.update({str(k): str(v) for k, v in (yaml.safe_load(path.read_text()) or {}).items()})
+        return extra
+
     def _close(self) -> None:
-        complete = self._bag.close(steps=self._expected, required=self._required)
+        complete = self._bag.close(steps=self._expected, extra=self._late_custom_data(), required=self._required)
         if not complete:
             self.exit_code = 1
         if not self.done.done():
@@ -138,7 +153,7 @@ class RecorderNode(Node):
     def close(self) -> None:
         """Every exit path (end of run, Ctrl-C, error) leaves a closed, readable bag."""
         if not self.done.done():
-            complete = self._bag.close(steps=self._expected, required=self._required)
+            complete = self._bag.close(steps=self._expected, extra=self._late_custom_data(), required=self._required)
             print(f"recorder_node: bag closed early at {self._bag.path} (complete: {str(complete).lower()})",
                   file=sys.stderr)
         self._executor.shutdown(timeout_sec=0)

@@ -73,6 +73,9 @@ class CoreNode(LifecycleNodeMixin, StepNode):
         self._stamp_clock = True
         self._sim_now = -1
         autostart = self.declare_parameter("autostart", True).value
+        # the SIL launcher's, with a fault relay in a lockstep run (edtsc_common.fault_wire): steps resolve on its
+        # notices of withheld messages; fixed at start-up, off by default (a car has no relay)
+        self._fault_notices = bool(self.declare_parameter("fault_notices", False).value)
         self._config, self._values = declare_core_parameters(self, spec.core_factory(), extra_keys=NODE_KEYS)
         self._pending_values: dict[str, Any] | None = None
         self.add_on_set_parameters_callback(self._on_set_parameters)
@@ -126,7 +129,9 @@ class CoreNode(LifecycleNodeMixin, StepNode):
         values = self._values
         previous = [(p.name, p.topic) for p in self._spec.previous_step_inputs if p.enabled(values)]
         self._start_watchdog([name for name, _ in (*self._spec.inputs, *previous)])
-        self.open_endpoints(previous_step_inputs=previous, bus=self._local_bus, **self._endpoint_options)
+        notices = self._fault_notices and self._endpoint_options["sync_policy"] == "exact"
+        self.open_endpoints(previous_step_inputs=previous, bus=self._local_bus, notices=notices,
+                            tolerant=notices and self._spec.every_period, **self._endpoint_options)
         return TransitionCallbackReturn.SUCCESS
 
     # --- input watchdog (issue 15) -------------------------------------------------------------------------------

@@ -23,12 +23,15 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from std_msgs.msg import String
 
 from edtsc_common.cdr import FastDeserializer, FastSerializer
 from edtsc_common.errors import EdtscError
+from edtsc_common.fault_wire import NOTICE_TOPIC, decode_notice
 from edtsc_common.local_bus import LocalBus
 from edtsc_common.qos import LOCKSTEP_QOS, publisher_qos, subscription_qos
 from edtsc_common.stamp_sync import StampSynchronizer
+from edtsc_common.run import STEP_NS
 from edtsc_common.topics import DIAGNOSTICS, Topic, message_class
 
 # Reliable, deep, transient-local queues: in lockstep nothing may be dropped, a slow recorder must not lose
@@ -112,7 +115,7 @@ class StepNode(Node):
 
     def open_endpoints(self, *, previous_step_inputs: Sequence[tuple[str, Topic]] = (), qos_profile: str = "lockstep",
                        sync_policy: str = "exact", trigger: str | None = None, max_age_ns: int = 10_000_000,
-                       bus: LocalBus | None = None) -> None:
+                       bus: LocalBus | None = None, notices: bool = False, tolerant: bool = False) -> None:
         """Create the step publishers and the input subscriptions: the last call of a subclass's ``__init__``,
         after its core is warmed up. The launcher releases the plant once every endpoint is matched, so a node
         whose endpoints exist is ready to keep pace (announced before a first-time numba compilation, a node in a
@@ -121,10 +124,13 @@ class StepNode(Node):
         parameters. ``qos_profile``: ``lockstep`` or ``car`` (edtsc_common.qos); ``sync_policy``, ``trigger``,
         ``max_age_ns``: the synchroniser's (edtsc_common.stamp_sync). ``bus``: in a composed stack, the inputs
         come from the process's :class:`~edtsc_common.local_bus.LocalBus` instead of DDS readers, and every output
-        goes to it as well as out over DDS."""
+        goes to it as well as out over DDS. ``notices``: lockstep with a fault stage, the fault relay's notices of
+        withheld messages resolve steps (edtsc_common.fault_wire); ``tolerant``: such a step is computed with None
+        for the withheld inputs (the node that publishes every period) instead of skipped."""
         self._previous_inputs = tuple(previous_step_inputs)
         self._sync = StampSynchronizer([name for name, _ in self._inputs], [name for name, _ in self._previous_inputs],
-                                       policy=sync_policy, trigger=trigger, max_age=max_age_ns)
+                                       policy=sync_policy, trigger=trigger, max_age=max_age_ns,
+                                       period_ns=STEP_NS if notices else None, tolerant=tolerant)
         # (publisher, serialiser): outputs go out as CDR bytes packed straight from the dataclass
         self._step_publishers.update({
             t.name: (self.create_publisher(message_class(t.msgtype), t.name, publisher_qos(t.name, qos_profile)),
@@ -132,6 +138,8 @@ class StepNode(Node):
             for t in self._outputs
         })
         inputs = (*self._inputs, *self._previous_inputs)
+        if notices:
+            self._open_notices(inputs)
         self._bus = bus
         if bus is not None:
             self._bus_handles = [bus.subscribe(topic.name, self._make_bus_handler(name)) for name, topic in inputs]
@@ -143,6 +151,24 @@ class StepNode(Node):
                                      subscription_qos(topic.name, qos_profile), raw=True)
             for name, topic in inputs]
 
+    def _open_notices(self, inputs: Sequence[tuple[str, Topic]]) -> None:
+        by_topic: dict[str, list[str]] = {}
+        for name, topic in inputs:
+            by_topic.setdefault(topic.name, []).append(name)
+
+        def on_notice(msg: String) -> None:
+            try:
+                stamp, withheld = decode_notice(msg.data)
+            except ValueError:
+                self.malformed_messages += 1
+                return
+            for topic_name in withheld & by_topic.keys():
+                for name in by_topic[topic_name]:
+                    for step in self._sync.withhold(name, stamp):
+                        self._compute_step(step.stamp, step.values)
+
+        self._notice_subscription = self.create_subscription(String, NOTICE_TOPIC, on_notice, STEP_QOS)
+
     @property
     def open_outputs(self) -> tuple[str, ...]:
         """The output topics with an open publisher (none before activation or after deactivation)."""
@@ -153,6 +179,9 @@ class StepNode(Node):
         for subscription in getattr(self, "_subscriptions_opened", ()):
             self.destroy_subscription(subscription)
         self._subscriptions_opened = []
+        if getattr(self, "_notice_subscription", None) is not None:
+            self.destroy_subscription(self._notice_subscription)
+            self._notice_subscription = None
         if self._bus is not None:
             for handle in self._bus_handles:
                 self._bus.unsubscribe(handle)

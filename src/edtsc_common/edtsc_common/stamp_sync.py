@@ -20,6 +20,13 @@ Policy ``exact`` (the lockstep rule, docs/ARCHITECTURE.md):
   complete step ever waits (the plant publishes step k+1 only after the command of step k), so this never acts
   without a fault;
 
+Notices (``withhold``, lockstep with a fault stage: edtsc_common.fault_wire): a notice says that an input's message
+for a stamp will never come. It resolves that input of the stamp: once every input of a stamp has arrived or been
+withheld, a ``tolerant`` synchroniser (the node that publishes every period) emits the step with None for the
+withheld ones; any other drops the stamp (counted in ``dropped_steps``), as when an input is missing. In this mode
+(``period_ns`` set) a previous-step input is the message stamped one period before the step (None if withheld,
+or for the first step), whichever step the node computed last: the in-process engine's rule (api/faulted.py).
+
 The outcome is a function of the messages and, only where a rule above says so, of their arrival order.
 
 Policy ``latest`` (realtime and a car, whose drivers stamp each sensor with its own clock reading):
@@ -56,6 +63,7 @@ MAX_PENDING_STAMPS = 200  # 1 s of steps; older incomplete stamps are dropped an
 PREVIOUS_STEP_PATIENCE = 20
 LATEST_HISTORY = 32  # policy latest: samples kept per input (160 ms at 200 Hz)
 POLICIES = ("exact", "latest")
+_WITHHELD = object()  # a notice's placeholder: this input's message for the stamp will never come
 
 
 @dataclass(frozen=True)
@@ -80,11 +88,15 @@ class StampSynchronizer:
     max_age : int, ns; latest: the largest distance of a sample's stamp from the trigger's
     min_period : int, ns; latest: the shortest time between two steps
     max_dt : int, ns; latest: the upper bound of a step's dt
+    period_ns : int, ns, or None; exact: enables notices (:meth:`withhold`) and takes a previous-step input from
+        one period before the step
+    tolerant : bool; with notices: emit a step with None for its withheld inputs instead of dropping it
     """
 
     def __init__(self, inputs: Sequence[str], previous_step_inputs: Sequence[str] = (), *, policy: str = "exact",
                  max_pending: int = MAX_PENDING_STAMPS, trigger: str | None = None, max_age: int = 10_000_000,
-                 min_period: int = 3_750_000, max_dt: int = 20_000_000) -> None:
+                 min_period: int = 3_750_000, max_dt: int = 20_000_000, period_ns: int | None = None,
+                 tolerant: bool = False) -> None:
         if policy not in POLICIES:
             raise ValueError(f"sync policy {policy!r}: expected one of {', '.join(POLICIES)}")
         overlap = set(inputs) & set(previous_step_inputs)
@@ -107,6 +119,9 @@ class StampSynchronizer:
         self.max_age, self.min_period, self.max_dt = max_age, min_period, max_dt
         self.stale_steps = dict.fromkeys((*self.inputs, *self.previous_step_inputs), 0)  # latest: per input
         self._history: dict[str, deque[tuple[int, Any]]] = {}  # latest: input -> its last samples, stamp order
+        if period_ns is not None and policy != "exact":
+            raise ValueError("notices (period_ns) need sync policy exact")
+        self.period_ns, self.tolerant = period_ns, tolerant
         self._add_input, self._add_previous = {"exact": (self._add_exact, self._add_previous_exact),
                                                "latest": (self._add_latest, self._add_previous_latest)}[policy]
 
@@ -115,6 +130,15 @@ class StampSynchronizer:
         if name in self._held:
             return self._add_previous(name, stamp, value)
         return self._add_input(name, stamp, value)
+
+    def withhold(self, name: str, stamp: int) -> list[Step]:
+        """A notice: input ``name``'s message stamped ``stamp`` [ns] will never come (module docstring); the steps
+        that resolves, in stamp order."""
+        if self.period_ns is None:
+            raise RuntimeError("withhold: notices need period_ns (sync policy exact)")
+        if name in self._held:
+            return self._add_previous_exact(name, stamp, _WITHHELD)
+        return self._add_exact(name, stamp, _WITHHELD)
 
     # --- policy exact ---------------------------------------------------------------------------------------
     def _add_exact(self, name: str, stamp: int, value: Any) -> list[Step]:
@@ -129,6 +153,8 @@ class StampSynchronizer:
                 del self._pending[min(self._pending)]
                 self.dropped_steps += 1
             return []
+        if self.period_ns is not None:
+            return self._ready_by_period()
         if self.previous_step_inputs:
             return self._ready()
         del self._pending[stamp]
@@ -143,7 +169,45 @@ class StampSynchronizer:
             del held[min(held)]
         if stamp > self._newest[name]:
             self._newest[name] = stamp
-        return self._ready()
+        return self._ready() if self.period_ns is None else self._ready_by_period()
+
+    def _ready_by_period(self) -> list[Step]:
+        """Notices mode: every resolved stamp in order, while its previous-step inputs (one period back) are
+        resolved; a stamp with a withheld input is dropped unless ``tolerant`` (module docstring)."""
+        width = len(self.inputs)
+        steps: list[Step] = []
+        for stamp in sorted(s for s, slot in self._pending.items() if len(slot) == width):
+            previous = self._previous_by_period(stamp)
+            if previous is None:
+                break  # awaited: a later resolved stamp waits behind it, as in _ready
+            slot = self._pending.pop(stamp)
+            if any(value is _WITHHELD for value in slot.values()) and not self.tolerant:
+                self.dropped_steps += 1
+                continue
+            values = {name: (None if value is _WITHHELD else value) for name, value in slot.items()}
+            values.update(previous)
+            steps.append(self._emit(stamp, values))
+        return steps
+
+    def _previous_by_period(self, stamp: int) -> dict[str, Any] | None:
+        """{name: the message stamped one period before ``stamp``, None if withheld or before the first step},
+        or None while one is awaited."""
+        before = stamp - self.period_ns
+        values: dict[str, Any] = {}
+        for name in self.previous_step_inputs:
+            held = self._held[name]
+            if before < 0:
+                values[name] = None
+            elif before in held:
+                value = held[before]
+                values[name] = None if value is _WITHHELD else value
+            else:
+                return None
+        for name in self.previous_step_inputs:
+            held = self._held[name]
+            for old in [s for s in held if s < before]:
+                del held[old]
+        return values
 
     def _ready(self) -> list[Step]:
         """The oldest complete step, then the next, while their previous-step inputs are there."""

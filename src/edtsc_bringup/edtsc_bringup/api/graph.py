@@ -6,12 +6,20 @@ manager: it configures them all, then activates them all (``/<node>/change_state
 of the graph has its publishers and subscribers, then releases the plant with a latched /sim/start. The plant
 ends the run (latched /sim/done), the recorder closes the bag once it holds every step, then the other nodes get
 SIGINT. Ctrl-C stops every process; the recorder still closes a readable bag.
+
+Faults (``--fault``, issue 15): an eighth process, the fault relay (edtsc_bringup.fault_relay_node), takes over the
+faulted topics: their publishers are remapped to ``<topic>/raw`` (``--ros-args -r``) and the relay publishes what
+the fault stage delivers, with notices of what it withholds so that lockstep goes on (edtsc_common.fault_wire). The
+recorder reads the plant's raw topics (the bag holds what the plant published, as in process). ``node.kill``: the
+launcher SIGKILLs the node when the relay says the sim reached T, logs it, reports it on /diagnostics and in the
+bag's metadata (``edtsc.node_kill``), and the run goes on without it.
 """
 
 from __future__ import annotations
 
 import contextlib
 import fcntl
+import json
 import os
 import signal
 import subprocess
@@ -28,8 +36,10 @@ from edtsc_bringup.api.result import RunResult, run_custom_data
 from edtsc_common import topics
 from edtsc_common.config import Config
 from edtsc_common.errors import GraphError
-from edtsc_common.node_specs import NODES, STACK_EXECUTABLE, NodeSpec, by_executable, stack_inputs
-from edtsc_common.run import CONTROL_PERIOD
+from edtsc_common.fault_wire import KILL_TOPIC, NOTICE_TOPIC, RelayPlan, raw_topic, relay_plan
+from edtsc_common.faults import FaultSpec
+from edtsc_common.node_specs import NODES, STACK_EXECUTABLE, NodeSpec, by_executable, by_name, stack_inputs
+from edtsc_common.run import CONTROL_PERIOD, step_stamp_ns
 
 T = topics
 # the processes of a run, in start order: every node of the table (the plant, the five core nodes, the recorder)
@@ -37,6 +47,7 @@ GRAPH: tuple[NodeSpec, ...] = NODES
 COMPOSITIONS = ("none", "stack")  # stack: the core nodes in one process (edtsc_bringup.stack_node)
 # the processes of managed nodes: started unconfigured (autostart false), brought up by the launcher (_bring_up)
 MANAGED_EXECUTABLES = frozenset({*(spec.executable for spec in NODES if spec.make_core is not None), STACK_EXECUTABLE})
+RELAY_EXECUTABLE = "fault_relay_node"  # (edtsc_bringup) the fault stage of a run with --fault
 
 
 def executable_path(package: str, executable: str) -> Path:
@@ -73,6 +84,28 @@ def expected_endpoints(values: Mapping[str, Any] | None = None, compose: str = "
     # /diagnostics has several publishers that only show up once they publish; not a start condition
     counts.pop(T.DIAGNOSTICS.name, None)
     return {k: (v[0], v[1]) for k, v in counts.items()}
+
+
+def relayed_endpoints(expected: Mapping[str, tuple[int, int]], plan: RelayPlan, *, notices: bool,
+                      ) -> dict[str, tuple[int, int]]:
+    """``expected`` with the fault relay of ``plan`` in the graph: each faulted plant topic's publisher writes its
+    raw topic, read by the relay and the recorder (so the contract topic has one reader fewer, and the relay as
+    its publisher); the killed node's outputs go through the relay; the notices (``notices``: read by every core
+    node) and the kill request (read by the launcher); the relay's tick on the driver input."""
+    out = dict(expected)
+    for name in plan.plant_topics:
+        publishers, subscribers = out[name]
+        out[raw_topic(name)] = (publishers, 2)
+        out[name] = (1, subscribers - 1)
+    for name in plan.killed_outputs:
+        out[raw_topic(name)] = (1, 1)
+    out[NOTICE_TOPIC] = (1, sum(spec.make_core is not None for spec in GRAPH) if notices else 0)
+    if plan.killed:
+        out[KILL_TOPIC] = (1, 1)
+        if T.DRIVER.name not in plan.plant_topics:
+            publishers, subscribers = out[T.DRIVER.name]
+            out[T.DRIVER.name] = (publishers, subscribers + 1)
+    return out
 
 
 def nested_parameters(values: Mapping[str, Any]) -> dict[str, Any]:
@@ -154,13 +187,17 @@ def run_graph(
     match_timeout: float = 60.0,
     end_timeout: float = 30.0,
     compose: str = "none",
+    faults: Sequence[FaultSpec] = (),
 ) -> RunResult:
-    """Run the graph; ``compose`` ``stack`` starts the five core nodes as one ``edtsc_stack`` process."""
+    """Run the graph; ``compose`` ``stack`` starts the five core nodes as one ``edtsc_stack`` process; ``faults``:
+    parsed ``--fault`` specs through the fault relay (module docstring; not with ``stack``)."""
     if compose not in COMPOSITIONS:
         raise GraphError(f"compose must be one of {', '.join(COMPOSITIONS)}, got {compose!r}")
+    if faults and compose != "none":
+        raise GraphError("--fault: the fault relay runs with the seven-process graph only (--compose none)")
     with reserved_domain_id() as domain_id:
         return _run_graph(config, domain_id=domain_id, out=out, progress=progress, match_timeout=match_timeout,
-                          end_timeout=end_timeout, compose=compose)
+                          end_timeout=end_timeout, compose=compose, faults=tuple(faults))
 
 
 def graph_processes(compose: str = "none") -> list[tuple[str, Path]]:
@@ -175,40 +212,80 @@ def graph_processes(compose: str = "none") -> list[tuple[str, Path]]:
     return processes
 
 
+def _node_arguments(executable: str, config: Config, *, workdir: Path, out: Path, plan: RelayPlan,
+                    faults: Sequence[FaultSpec]) -> list[str]:
+    """The ``--ros-args`` of one process beyond the parameter file."""
+    lockstep = config["run.clock"].value == "lockstep"
+    args: list[str] = []
+    if executable == "plant_node":
+        args += ["-p", "run.wait_for_start:=true", "-p", "run.recorder_flow_control:=true"]
+    if executable in MANAGED_EXECUTABLES:  # the launcher drives their transitions (_bring_up)
+        args += ["-p", "autostart:=false"]
+        if plan.active and lockstep:
+            args += ["-p", "fault_notices:=true"]
+    if executable == RELAY_EXECUTABLE:
+        relay = {"faults": [f.text for f in faults], "seed": int(config["run.seed"].value),
+                 "report_file": str(workdir / "fault_lost.yaml")}
+        (workdir / "relay.yaml").write_text(yaml.safe_dump({"/**": {"ros__parameters": relay}}))
+        return ["--params-file", str(workdir / "relay.yaml")]
+    if executable == "recorder_node":
+        custom = workdir / "custom_data.yaml"
+        data = run_custom_data(config, "ros")
+        if faults:
+            data["edtsc.faults"] = json.dumps([f.text for f in faults])
+        custom.write_text(yaml.safe_dump(data))
+        args += ["-p", f"output:={out}", "-p", f"custom_data_file:={custom}"]
+        whole = by_executable("plant_node").publishes
+        if faults:  # the plant's topics and the integrator's (every period) are whole; the estimates may have gaps
+            whole = (*whole, *by_name("integrator").publishes)
+            late = [str(workdir / "fault_lost.yaml"), str(workdir / "node_kill.yaml")]
+            args += ["-p", f"late_custom_data_files:=[{','.join(late)}]"]
+            if lockstep:
+                args += ["-p", f"progress_topics:=[{','.join(whole)}]"]
+        if faults or not lockstep:  # see recorder_node: only the plant must be whole (realtime)
+            args += ["-p", f"required_topics:=[{','.join(whole)}]"]
+    node = "recorder" if executable == "recorder_node" else next(
+        (spec.name for spec in GRAPH if spec.executable == executable), "")
+    for name in plan.remaps(node):
+        args += ["-r", f"{name}:={raw_topic(name)}"]
+    return args
+
+
 def _run_graph(config: Config, *, domain_id: int, out: Path, progress: Callable[[float, float], None] | None,
-               match_timeout: float, end_timeout: float, compose: str) -> RunResult:
+               match_timeout: float, end_timeout: float, compose: str, faults: tuple[FaultSpec, ...] = ()
+               ) -> RunResult:
     env = isolated_environment(domain_id)
     out = Path(out)
     if out.exists():
         raise GraphError(f"{out}: output bag already exists")
     executables = graph_processes(compose)
+    plan = relay_plan(faults, CONTROL_PERIOD)
+    if plan.active:
+        executables.append((RELAY_EXECUTABLE, executable_path("edtsc_bringup", RELAY_EXECUTABLE)))
     lockstep = config["run.clock"].value == "lockstep"
     workdir = Path(tempfile.mkdtemp(prefix="edtsc-graph-"))
     params_file = write_params_file(config, workdir / "params.yaml")
     processes: dict[str, subprocess.Popen] = {}
     logs: dict[str, Path] = {}
     started = time.perf_counter()
+    expected = expected_endpoints(config.values_dict(), compose)
+    if plan.active:
+        expected = relayed_endpoints(expected, plan, notices=lockstep)
+    killer = _Killer(plan, workdir / "node_kill.yaml") if plan.killed else None
     try:
         for executable, path in executables:
-            args = [str(path), "--ros-args", "--params-file", str(params_file)]
-            if executable == "plant_node":
-                args += ["-p", "run.wait_for_start:=true", "-p", "run.recorder_flow_control:=true"]
-            if executable in MANAGED_EXECUTABLES:  # the launcher drives their transitions (_bring_up)
-                args += ["-p", "autostart:=false"]
-            if executable == "recorder_node":
-                custom = workdir / "custom_data.yaml"
-                custom.write_text(yaml.safe_dump(run_custom_data(config, "ros")))
-                args += ["-p", f"output:={out}", "-p", f"custom_data_file:={custom}"]
-                if config["run.clock"].value == "realtime":  # see recorder_node: only the plant must be whole
-                    args += ["-p", f"required_topics:=[{','.join(by_executable('plant_node').publishes)}]"]
+            args = [str(path), "--ros-args"]
+            if executable != RELAY_EXECUTABLE:
+                args += ["--params-file", str(params_file)]
+            args += _node_arguments(executable, config, workdir=workdir, out=out, plan=plan, faults=faults)
             logs[executable] = workdir / f"{executable}.log"
             with open(logs[executable], "wb") as log:
                 processes[executable] = subprocess.Popen(args, env=env, stdout=log, stderr=subprocess.STDOUT,
                                                          start_new_session=True,
                                                          preexec_fn=_child_setup(executable, batch=lockstep))
         steps, run_wall = _supervise(processes, logs, domain_id=domain_id, progress=progress,
-                                     match_timeout=match_timeout, end_timeout=end_timeout,
-                                     expected=expected_endpoints(config.values_dict(), compose))
+                                     match_timeout=match_timeout, end_timeout=end_timeout, expected=expected,
+                                     killer=killer)
     except BaseException:  # Ctrl-C included: every node gets SIGINT, the recorder closes its bag
         _stop_all(processes)
         raise
@@ -224,15 +301,17 @@ def _run_graph(config: Config, *, domain_id: int, out: Path, progress: Callable[
                      setup_time=time.perf_counter() - started - run_wall)
 
 
-def _supervise(processes, logs, *, domain_id, progress, match_timeout, end_timeout, expected) -> tuple[int, float]:
+def _supervise(processes, logs, *, domain_id, progress, match_timeout, end_timeout, expected,
+               killer: _Killer | None = None) -> tuple[int, float]:
     """Wait for the graph to match, release the plant, show progress, wait for the plant and the recorder to end.
     Returns (steps run, wall time of the run proper [s])."""
-    launcher = _LauncherNode(domain_id)
+    launcher = _LauncherNode(domain_id, kill_requests=killer is not None)
     try:
         _bring_up(launcher, processes, logs, timeout=match_timeout)
         _wait_for_match(launcher, processes, logs, expected=expected, match_timeout=match_timeout)
         launcher.start()
-        run_wall = _wait_for_end(launcher, processes, logs, progress=progress, end_timeout=end_timeout)
+        run_wall = _wait_for_end(launcher, processes, logs, progress=progress, end_timeout=end_timeout,
+                                 killer=killer)
         for _ in range(20):  # the latched /sim/done may still be on its way
             if launcher.done_steps:
                 break
@@ -247,7 +326,7 @@ class _LauncherNode:
     """The launcher's own small node on the run's domain: endpoint counts, the latched /sim/start it publishes,
     the plant's /sim/done (steps run) and its once-a-second /diagnostics status (progress)."""
 
-    def __init__(self, domain_id: int) -> None:
+    def __init__(self, domain_id: int, *, kill_requests: bool = False) -> None:
         import rclpy
         from diagnostic_msgs.msg import DiagnosticArray
         from rclpy.node import Node
@@ -272,6 +351,24 @@ class _LauncherNode:
         self._start = self.node.create_publisher(UInt64, T.START, LATCHED_QOS)
         self._uint64 = UInt64
         self._lifecycle_clients: dict[str, Any] = {}
+        self.kill_step: int | None = None  # the fault relay's node.kill request (edtsc_common.fault_wire)
+        if kill_requests:
+            self.node.create_subscription(UInt64, KILL_TOPIC, self._on_kill, LATCHED_QOS)
+            self._diagnostics = self.node.create_publisher(DiagnosticArray, T.DIAGNOSTICS.name, 10)
+
+    def _on_kill(self, msg: Any) -> None:
+        self.kill_step = int(msg.data)
+
+    def report(self, stamp_ns: int, name: str, message: str, values: Mapping[str, str]) -> None:
+        """One ERROR status of the launcher on /diagnostics (the recorder records it)."""
+        from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+
+        array = DiagnosticArray()
+        array.header.stamp.sec, array.header.stamp.nanosec = divmod(stamp_ns, 1_000_000_000)
+        array.status = [DiagnosticStatus(level=DiagnosticStatus.ERROR, name=name, message=message,
+                                         hardware_id="edtsc-sil",
+                                         values=[KeyValue(key=k, value=v) for k, v in values.items()])]
+        self._diagnostics.publish(array)
 
     def change_states(self, names: Sequence[str], transition: int, *, timeout: float,
                       check: Callable[[], None]) -> list[str]:
@@ -364,14 +461,50 @@ def _wait_for_match(launcher: _LauncherNode, processes, logs, *, expected, match
         launcher.spin()
 
 
-def _wait_for_end(launcher: _LauncherNode, processes, logs, *, progress, end_timeout: float) -> float:
+class _Killer:
+    """``node.kill``: SIGKILL of the named node's process when the fault relay asks (the sim reached T), reported
+    on stderr, on /diagnostics (``launcher/node.kill``, ERROR) and in ``report_file`` (the bag's
+    ``edtsc.node_kill``, read by the recorder when it closes)."""
+
+    def __init__(self, plan: RelayPlan, report_file: Path) -> None:
+        self.node = plan.killed
+        self.executable = by_name(plan.killed).executable
+        self.report_file = report_file
+        self.done = False
+
+    def poll(self, launcher: _LauncherNode, processes) -> None:
+        if self.done or launcher.kill_step is None:
+            return
+        self.done = True
+        step = launcher.kill_step
+        proc = processes[self.executable]
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait()
+        report = {"node": self.node, "executable": self.executable, "pid": proc.pid, "step": step,
+                  "sim_time": step * CONTROL_PERIOD, "returncode": proc.returncode}
+        print(f"edtsc: node.kill: {self.executable} (pid {proc.pid}) SIGKILLed at sim step {step} "
+              f"(t = {step * CONTROL_PERIOD:g} s), exit code {proc.returncode}; the run goes on without it",
+              file=sys.stderr)
+        launcher.report(step_stamp_ns(step), "launcher/node.kill", f"{self.node} SIGKILLed at step {step}",
+                        {k: str(v) for k, v in report.items()})
+        self.report_file.write_text(yaml.safe_dump({"edtsc.node_kill": json.dumps(report)}))
+
+
+def _wait_for_end(launcher: _LauncherNode, processes, logs, *, progress, end_timeout: float,
+                  killer: _Killer | None = None) -> float:
     """From the release of the plant until the plant and the recorder have exited; the run's wall time [s]."""
     run_started = time.perf_counter()
     last_report = 0.0
     plant, recorder = processes["plant_node"], processes["recorder_node"]
+    allow = ["plant_node", "recorder_node"]
     while plant.poll() is None or recorder.poll() is None:
         launcher.spin()
-        _check_alive(processes, logs, allow=("plant_node", "recorder_node"))
+        if killer is not None:
+            killer.poll(launcher, processes)
+            if killer.done:
+                allow.append(killer.executable)
+        _check_alive(processes, logs, allow=allow)
         now = time.perf_counter()
         if progress is not None and now - last_report > 0.5 and not launcher.done_steps:  # (then: the final one)
             progress(launcher.sim_time, now - run_started)
@@ -406,7 +539,7 @@ RECORDER_NICENESS = 10
 # integrator: sequential by nature) on the first half, the nodes working beside it (torque observer, slip
 # controller, recorder) on the second, so side work never takes the core the chain's next node needs and no process
 # migrates between cores (docs/measurements.md). With one CPU nothing is pinned.
-CRITICAL_PATH = ("plant_node", "lateral_estimator_node", "yaw_controller_node", "integrator_node")
+CRITICAL_PATH = ("plant_node", "lateral_estimator_node", "yaw_controller_node", "integrator_node", RELAY_EXECUTABLE)
 
 
 def _cpu_set(executable: str) -> set[int] | None:

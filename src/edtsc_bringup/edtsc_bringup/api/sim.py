@@ -42,10 +42,10 @@ def progress_printer(label: str):
 def execute(config: Config, *, engine: str, out: Path, label: str | None = None, quiet: bool = False,
             compose: str = "none", faults: tuple = ()):
     """One run; ``compose``: ``none`` (seven processes) or ``stack`` (the five core nodes in one, ROS engine);
-    ``faults``: parsed ``--fault`` specs (edtsc_common.faults), in-process engine only for now."""
+    ``faults``: parsed ``--fault`` specs (edtsc_common.faults)."""
     if out.exists():
         raise ParameterError(f"--out {out}: already exists")
-    check_faults(faults, engine)
+    check_faults(faults, engine, compose=compose)
     show = None if quiet else progress_printer(label or config["scenario.name"].value)
     if engine == "inprocess":
         from edtsc_bringup.api.engine import run_inprocess
@@ -57,7 +57,7 @@ def execute(config: Config, *, engine: str, out: Path, label: str | None = None,
                                  "graph's plant does not subscribe to /control/yaw")
         from edtsc_bringup.api.graph import run_graph
 
-        result = run_graph(config, out=out, progress=show, compose=compose)
+        result = run_graph(config, out=out, progress=show, compose=compose, faults=faults)
     if not quiet:
         print(file=sys.stderr)
     return result
@@ -79,17 +79,29 @@ def sim_command(*, out: Path, scenario: str | None = None, mode: str | None = No
     return 0 if result.complete else 1
 
 
-# wire faults the in-process engine applies; node.kill and foreign.command need processes (the ROS graph)
+# wire faults both engines apply (the ROS engine through its fault relay, edtsc_bringup.fault_relay_node)
 _INPROCESS_FAULTS = ("imu.dropout", "imu.nan", "imu.bias", "wheels.stuck", "wheels.loss", "feedback.delay",
                      "driver.burst_loss")
+_ROS_FAULTS = (*_INPROCESS_FAULTS, "node.kill")
 
 
-def check_faults(faults, engine: str) -> None:
+def check_faults(faults, engine: str, *, compose: str = "none") -> None:
     """One-line error (exit 2) for a fault the chosen engine cannot inject."""
+    kills = [fault for fault in faults if fault.kind == "node.kill"]
     for fault in faults:
-        if engine != "inprocess":
-            raise FaultSpecError(f"--fault {fault.text}: fault injection is implemented in the in-process engine "
-                                 "only so far (--engine inprocess)")
-        if fault.kind not in _INPROCESS_FAULTS:
-            raise FaultSpecError(f"--fault {fault.text}: {fault.kind} needs the ROS graph's processes; not "
-                                 "implemented yet")
+        if engine == "inprocess" and fault.kind not in _INPROCESS_FAULTS:
+            raise FaultSpecError(f"--fault {fault.text}: {fault.kind} needs the ROS graph's processes "
+                                 "(--engine ros)" if fault.kind == "node.kill" else
+                                 f"--fault {fault.text}: {fault.kind} is not implemented yet")
+        if engine != "inprocess" and fault.kind not in _ROS_FAULTS:
+            raise FaultSpecError(f"--fault {fault.text}: {fault.kind} is not implemented yet")
+        if engine != "inprocess" and compose != "none":
+            raise FaultSpecError(f"--fault {fault.text}: the fault relay runs with the seven-process graph only "
+                                 "(--compose none)")
+        if fault.kind == "node.kill" and fault.node == "integrator":
+            # the lockstep plant waits for every command; without the integrator it would need an inverter-side
+            # command timeout (not implemented)
+            raise FaultSpecError(f"--fault {fault.text}: killing the integrator leaves the plant without a command "
+                                 "source; not implemented (the plant has no command timeout yet)")
+    if len(kills) > 1:
+        raise FaultSpecError(f"--fault {kills[1].text}: one node.kill per run")
