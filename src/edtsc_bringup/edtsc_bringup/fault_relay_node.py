@@ -31,8 +31,7 @@ from std_msgs.msg import String, UInt64
 from edtsc_common import topics
 from edtsc_common.cdr import FastDeserializer, FastSerializer
 from edtsc_common.errors import FaultSpecError
-from edtsc_common.fault_wire import (KILL_TOPIC, NOTICE_TOPIC, encode_notice, raw_topic, relay_plan,
-                                     unpublished_closure)
+from edtsc_common.fault_wire import KILL_TOPIC, NOTICE_TOPIC, encode_notice, raw_topic, relay_plan, unpublished_closure
 from edtsc_common.faults import FaultStage, parse_fault
 from edtsc_common.ros_node import LATCHED_QOS, STEP_QOS, message_class, run_node
 from edtsc_common.run import CONTROL_PERIOD, STEP_NS

@@ -2,8 +2,9 @@
 
 Parameters: ``output`` (bag directory to create), ``done_timeout`` [s], ``custom_data_file`` (YAML of the
 metadata's custom data), ``late_custom_data_files`` (YAML files read when the bag closes, for what is known only
-during the run: the fault relay's lost counts, the launcher's node.kill report), ``required_topics``. The bag's log time of each message is its
-header stamp (sim time), so lockstep bags are deterministic. The node ends by itself once the plant's latched
+during the run: the fault relay's lost counts, the launcher's node.kill report), ``required_topics``,
+``progress_topics``. The bag's log time of each message is its header stamp (sim time), so lockstep bags are
+deterministic. The node ends by itself once the plant's latched
 /sim/done says N steps were run and every per-step topic holds N messages (or after ``done_timeout``, then the
 bag is marked incomplete and the exit code is 1). Ctrl-C closes the bag too: it stays readable, with metadata.
 

@@ -30,8 +30,8 @@ from edtsc_common.errors import EdtscError
 from edtsc_common.fault_wire import NOTICE_TOPIC, decode_notice
 from edtsc_common.local_bus import LocalBus
 from edtsc_common.qos import LOCKSTEP_QOS, publisher_qos, subscription_qos
-from edtsc_common.stamp_sync import StampSynchronizer
 from edtsc_common.run import STEP_NS
+from edtsc_common.stamp_sync import StampSynchronizer
 from edtsc_common.topics import DIAGNOSTICS, Topic, message_class
 
 # Reliable, deep, transient-local queues: in lockstep nothing may be dropped, a slow recorder must not lose
