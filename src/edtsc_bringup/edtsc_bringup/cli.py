@@ -158,6 +158,8 @@ def _add_faults_command(sub) -> None:
     faults.add_argument("--scenario", action="append", default=None, help="scenario (repeatable; default: "
                         "dlc100 and track)")
     faults.add_argument("--out", type=Path, default=None, help="also write the table to this Markdown file")
+    faults.add_argument("--ros", action="store_true", help="also the ROS engine's rows (dlc100: imu.dropout, "
+                        "wheels.stuck, node.kill on the lockstep graph; about a minute each)")
 
 
 def _add_sweep_command(sub) -> None:

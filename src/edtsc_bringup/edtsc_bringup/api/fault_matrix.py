@@ -1,4 +1,5 @@
-"""The fault matrix (issue 15): each wire fault on dlc100 and track in mode fis, in process, and what it did.
+"""The fault matrix (issue 15): each wire fault on dlc100 and track in mode fis, in process, and what it did (and,
+with ``--ros``, the ROS engine's rows: api/fault_matrix_ros.py).
 
 One case runs the closed loop of :func:`edtsc_bringup.api.faulted.faulted_loop_steps` in memory (no bag) and keeps
 per step the command, the integrator's fallback level, the car's body slip and path error, and every node's
@@ -50,8 +51,10 @@ def fault_cases(scenario: str) -> tuple[tuple[str, int | None], ...]:
 
 
 def expected_level(spec: str) -> int | None:
+    from edtsc_bringup.api.fault_matrix_ros import ROS_CASES  # imports this module
+
     template = spec.split("@")[0]
-    return next(level for t, level in CASES if t.split("@")[0] == template)
+    return next(level for t, level in (*CASES, *ROS_CASES) if t.split("@")[0] == template)
 
 
 @dataclass
@@ -148,11 +151,11 @@ def run_case(scenario: str, spec: str | None, *, mode: str = "fis", seed: int = 
                     recovery_rate=params.recovery_rate)
 
 
-def row(run: FaultRun, nominal: FaultRun) -> dict[str, object]:
+def row(run: FaultRun, nominal: FaultRun, engine: str = "inprocess") -> dict[str, object]:
     """The README table's figures of one case against the same scenario without a fault."""
     level = expected_level(run.spec)
     reached = run.reached_ms(level) if level is not None else None
-    return {"scenario": run.scenario, "fault": run.spec, "expected level": level,
+    return {"engine": engine, "scenario": run.scenario, "fault": run.spec, "expected level": level,
             "reached ms": reached, "max beta deg": float(np.degrees(np.max(np.abs(run.body_slip)))),
             "max path error m": float(np.max(np.abs(run.path_error))),
             "nominal path error m": float(np.max(np.abs(nominal.path_error))),
@@ -160,28 +163,44 @@ def row(run: FaultRun, nominal: FaultRun) -> dict[str, object]:
             "lost": sum(run.lost.values()), "unpublished": sum(run.unpublished.values())}
 
 
+def _ros_rows() -> list[dict[str, object]]:
+    import tempfile
+
+    from edtsc_bringup.api.fault_matrix_ros import ros_fault_cases, run_ros_case
+
+    nominal = run_case("dlc100", None)  # the fault-free lockstep graph equals it (tests/bringup/test_sil_run.py)
+    with tempfile.TemporaryDirectory(prefix="edtsc-faults-ros-") as root:
+        return [row(run_ros_case("dlc100", spec, Path(root) / str(i)), nominal, engine="ros")
+                for i, (spec, _level) in enumerate(ros_fault_cases("dlc100"))]
+
+
 def format_table(rows: list[dict[str, object]]) -> str:
     """Markdown: one line per case."""
-    lines = ["| scenario | fault | fallback level | reached [ms] | max abs beta [deg] | max path error [m] "
+    lines = ["| engine | scenario | fault | fallback level | reached [ms] | max abs beta [deg] | max path error [m] "
              "(no fault) | messages lost on the wire | core steps not published | non-finite commands |",
-             "|---|---|---|---|---|---|---|---|---|"]
+             "|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         level = "none (undetectable)" if r["expected level"] is None else str(r["expected level"])
         reached = "-" if r["reached ms"] is None else f"{r['reached ms']:.0f}"
-        lines.append(f"| {r['scenario']} | `{r['fault']}` | {level} | {reached} | {r['max beta deg']:.2f} | "
+        lines.append(f"| {r.get('engine', 'inprocess')} | {r['scenario']} | `{r['fault']}` | {level} | {reached} | "
+                     f"{r['max beta deg']:.2f} | "
                      f"{r['max path error m']:.2f} ({r['nominal path error m']:.2f}) | {r['lost']} | "
                      f"{r['unpublished']} | {r['non-finite commands']} |")
     return "\n".join(lines)
 
 
-def faults_command(*, report: bool = True, scenario: list[str] | None = None, out: Path | None = None) -> int:
+def faults_command(*, report: bool = True, scenario: list[str] | None = None, out: Path | None = None,
+                   ros: bool = False) -> int:
     """``edtsc faults --report``: run the matrix and print (or write, ``out``) its table (``report``: the only
-    action so far, required by the parser)."""
+    action so far, required by the parser); ``ros``: also the ROS engine's rows (api/fault_matrix_ros.py, dlc100),
+    their bags in a temporary directory."""
     rows = []
     for name in scenario or ("dlc100", "track"):
         nominal = run_case(name, None)
         for spec, _level in fault_cases(name):
             rows.append(row(run_case(name, spec), nominal))
+    if ros:
+        rows += _ros_rows()
     table = format_table(rows)
     if out is not None:
         from edtsc_bringup.api.output import write_files

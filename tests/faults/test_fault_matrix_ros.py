@@ -1,0 +1,141 @@
+"""The fault matrix's ROS rows (issue 15), long: dlc100 fis on the seven-process lockstep graph with its fault relay,
+the same properties as the in-process rows (tests/faults/test_fault_matrix.py): no non-finite command, every command
+within the supply, the fallback level within 2 control periods of its cause and the recovery rule, no spin
+(|beta| < 10 deg), a bounded path error, /diagnostics naming the stale input and the level. A wire fault's run also
+equals the in-process engine's command for command; ``node.kill`` is the graph's own: the launcher SIGKILLs the
+lateral estimator, reports it, and the rest go to their fallbacks (the torque observer's no-lateral-input
+reference, checked by replaying its core; the integrator's level 1, held to the end: the node does not come back).
+
+The fallback levels come from replaying the integrator's inputs through its core, which must reproduce every
+recorded command bit for bit (api/fault_matrix_ros.py).
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from edtsc_bringup.api.fault_matrix import run_case
+from edtsc_bringup.api.fault_matrix_ros import ros_fault_cases, run_ros_case
+from edtsc_bringup.api.sim import run_config
+from edtsc_bringup.bagio.reader import custom_data, read_messages
+from edtsc_common import topics
+from edtsc_common.cdr import FastDeserializer
+from edtsc_common.config import load_config
+from edtsc_common.faults import parse_fault
+from edtsc_common.node_specs import by_name
+from edtsc_common.run import CONTROL_PERIOD, STEP_NS
+
+pytestmark = [pytest.mark.ros, pytest.mark.long]
+
+TWO_PERIODS_MS = 2 * CONTROL_PERIOD * 1e3
+MAX_BODY_SLIP_DEG = 10.0
+PATH_MARGIN_M = 0.5  # as the in-process rows: the fault-free run's worst plus 0.5 m
+SUPPLY = load_config().values_dict()["motor.supply_voltage"]
+CASES = ros_fault_cases("dlc100")
+_ROOT = Path(tempfile.mkdtemp(prefix="edtsc-ros-matrix-"))
+
+
+@functools.cache
+def ros_case(spec: str):
+    return run_ros_case("dlc100", spec, _ROOT / spec.replace("@", "_").replace(":", "_"))
+
+
+@functools.cache
+def nominal():
+    return run_case("dlc100", None)
+
+
+@pytest.mark.parametrize(("spec", "level"), CASES)
+def test_the_car_stays_safe_and_no_command_is_non_finite(spec: str, level: int | None) -> None:
+    run = ros_case(spec)
+    assert np.isfinite(run.commands).all()
+    assert (np.abs(run.commands) <= SUPPLY).all()
+    assert np.degrees(np.abs(run.body_slip)).max() < MAX_BODY_SLIP_DEG
+    assert np.abs(run.path_error).max() <= np.abs(nominal().path_error).max() + PATH_MARGIN_M
+
+
+@pytest.mark.parametrize(("spec", "level"), CASES)
+def test_the_fallback_is_reached_within_two_periods(spec: str, level: int | None) -> None:
+    run = ros_case(spec)
+    if level is None:
+        assert (run.levels == 0).all()
+        return
+    assert run.reached_ms(level) <= TWO_PERIODS_MS
+    assert run.levels[run.cause_step - 1] == 0
+    assert run.recovery_violations() == []
+    if parse_fault(spec).kind == "node.kill":  # the node stays dead: the fallback holds to the end
+        assert (run.levels[run.cause_step + 1:] == level).all()
+    else:
+        assert run.recovered
+
+
+@pytest.mark.parametrize(("spec", "level"), [c for c in CASES if not c[0].startswith("node.kill")])
+def test_a_wire_fault_gives_the_inprocess_engines_commands(spec: str, level: int | None) -> None:
+    ros, inprocess = ros_case(spec), run_case("dlc100", spec)
+    assert np.array_equal(ros.commands, inprocess.commands)
+    assert np.array_equal(ros.levels, inprocess.levels)
+    assert ros.lost == inprocess.lost
+
+
+@pytest.mark.parametrize(("spec", "level"), [c for c in CASES if c[1] is not None])
+def test_diagnostics_name_the_stale_input_and_the_level(spec: str, level: int) -> None:
+    run = ros_case(spec)
+    after = [(node, lv, msg) for k, node, lv, msg in run.statuses if k >= run.cause_step - 1]
+    assert any(node == "integrator/inputs" and lv == 2 and f"fallback level {level}" in msg
+               for node, lv, msg in after)
+    fault = parse_fault(spec)
+    stale, readers = ("lateral", ("yaw_controller", "torque_observer")) if fault.kind == "node.kill" else \
+        ("imu", ("torque_observer", "lateral_estimator", "yaw_controller"))
+    for reader in readers:
+        assert any(node == f"{reader}/inputs" and lv == 2 and stale in msg for node, lv, msg in after), reader
+
+
+KILL = next(spec for spec, _ in CASES if spec.startswith("node.kill"))
+
+
+def test_node_kill_is_reported_and_the_bag_is_valid() -> None:
+    ros_case(KILL)
+    bag = _ROOT / KILL.replace("@", "_").replace(":", "_")
+    data = custom_data(bag)
+    kill_step = round(parse_fault(KILL).start / CONTROL_PERIOD)
+    report = json.loads(data["edtsc.node_kill"])
+    assert report["node"] == "lateral_estimator" and report["step"] == kill_step and report["returncode"] == -9
+    assert data["edtsc.complete"] == "true"
+    steps = int(data["edtsc.steps"])
+    messages = read_messages(bag)  # the reader checks every topic's count against metadata.yaml
+    assert steps == len(nominal().commands)  # the scenario ran to its end, as without the fault
+    stamps = [t for t, _ in messages[topics.LATERAL.name]]
+    assert stamps == [k * STEP_NS for k in range(kill_step)]  # everything before the kill, nothing after
+    for topic in (topics.TRACTION, topics.SLIP, topics.VOLTAGE, topics.FIS):
+        assert len(messages[topic.name]) == steps, topic.name  # the rest of the graph kept going
+    killed = [s for _, array in messages[topics.DIAGNOSTICS.name] for s in array.status
+              if s.name == "launcher/node.kill"]
+    assert len(killed) == 1 and "lateral_estimator" in killed[0].message
+
+
+def test_after_the_kill_the_torque_observer_runs_its_no_lateral_input_reference() -> None:
+    """Its core replayed on the recorded inputs, the lateral estimate of the previous step (None from the kill on),
+    reproduces every recorded traction estimate bit for bit."""
+    ros_case(KILL)
+    bag = _ROOT / KILL.replace("@", "_").replace(":", "_")
+    raw = read_messages(bag, raw=True)
+    spec = by_name("torque_observer")
+
+    def by_step(topic):
+        deserialize = FastDeserializer(topic).deserialize
+        return {stamp // STEP_NS: value for stamp, value in (deserialize(bytes(r)) for _, r in raw[topic.name])}
+
+    inputs = [by_step(topic) for _, topic in spec.inputs]
+    lateral, traction = by_step(topics.LATERAL), by_step(topics.TRACTION)
+    core = spec.build_core(run_config(scenario="dlc100", mode="fis", clock="lockstep").values_dict())
+    kill_step = round(parse_fault(KILL).start / CONTROL_PERIOD)
+    for k in sorted(traction):
+        estimate = core.step(*(values[k] for values in inputs), lateral.get(k - 1))
+        assert estimate == traction[k], k
+    assert max(traction) > kill_step + 100 and kill_step - 1 in lateral and kill_step not in lateral
