@@ -90,3 +90,23 @@ def test_the_metadata_records_the_faults_and_the_same_losses(bags: dict[str, Pat
     lost = json.loads(ros["edtsc.fault_lost"])
     assert lost == json.loads(inprocess["edtsc.fault_lost"])
     assert lost["/imu/data"] >= 40 and lost["/driver/input"] == 5  # the dropout's 40 steps (and NaN: none lost)
+
+
+def _raw(bag: Path) -> dict[str, list[tuple[int, bytes]]]:
+    out: dict[str, list[tuple[int, bytes]]] = defaultdict(list)
+    with open(next(bag.glob("*.mcap")), "rb") as stream:
+        for _schema, channel, message in make_reader(stream).iter_messages():
+            out[channel.topic].append((message.log_time, message.data))
+    return out
+
+
+@pytest.mark.long
+def test_a_faulted_lockstep_ros_run_reproduces_bit_for_bit(bags: dict[str, Path], tmp_path: Path) -> None:
+    config = run_config(scenario="dlc100", mode="fis", clock="lockstep", duration=DURATION, seed=1)
+    again = execute(config, engine="ros", out=tmp_path / "again", quiet=True,
+                    faults=tuple(parse_fault(spec) for spec in FAULTS))
+    first, second = _raw(bags["ros"]), _raw(again.bag)
+    for topic in topics.CONTRACT:
+        if topic.name in NOT_COMPARED or topic is topics.STEP_TIMING:  # command_age: wall clock
+            continue
+        assert first[topic.name] == second[topic.name], topic.name
