@@ -37,6 +37,8 @@ def test_help_lists_every_subcommand() -> None:
         (("sim", "--engine", "inprocess", "--fault", "node.kill@1:integrator", "--out", "x"), "node.kill"),
         (("sim", "--engine", "ros", "--fault", "foreign.command@1:1", "--out", "x"), "not implemented yet"),
         (("sim", "--engine", "ros", "--fault", "node.kill@1:integrator", "--out", "x"), "no command timeout"),
+        (("sim", "--engine", "ros", "--clock", "realtime", "--fault", "imu.dropout@1:1", "--out", "x"),
+         "lockstep only"),
         (("sim", "--engine", "ros", "--compose", "stack", "--fault", "imu.dropout@1:1", "--out", "x"),
          "--compose none"),
         (("sim", "--engine", "ros", "--fault", "node.kill@1:yaw_controller", "--fault", "node.kill@2:slip_controller",

@@ -236,8 +236,9 @@ def _node_arguments(executable: str, config: Config, *, workdir: Path, out: Path
         custom.write_text(yaml.safe_dump(data))
         args += ["-p", f"output:={out}", "-p", f"custom_data_file:={custom}"]
         whole = by_executable("plant_node").publishes
-        if faults:  # the plant's topics and the integrator's (every period) are whole; the estimates may have gaps
+        if faults and lockstep:  # the plant's and the integrator's (every period) topics whole, the estimates gappy
             whole = (*whole, *by_name("integrator").publishes)
+        if faults:
             late = [str(workdir / "fault_lost.yaml"), str(workdir / "node_kill.yaml")]
             args += ["-p", f"late_custom_data_files:=[{','.join(late)}]"]
             if lockstep:

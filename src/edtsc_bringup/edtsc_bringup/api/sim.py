@@ -45,7 +45,7 @@ def execute(config: Config, *, engine: str, out: Path, label: str | None = None,
     ``faults``: parsed ``--fault`` specs (edtsc_common.faults)."""
     if out.exists():
         raise ParameterError(f"--out {out}: already exists")
-    check_faults(faults, engine, compose=compose)
+    check_faults(faults, engine, compose=compose, clock=config["run.clock"].value)
     show = None if quiet else progress_printer(label or config["scenario.name"].value)
     if engine == "inprocess":
         from edtsc_bringup.api.engine import run_inprocess
@@ -85,7 +85,7 @@ _INPROCESS_FAULTS = ("imu.dropout", "imu.nan", "imu.bias", "wheels.stuck", "whee
 _ROS_FAULTS = (*_INPROCESS_FAULTS, "node.kill")
 
 
-def check_faults(faults, engine: str, *, compose: str = "none") -> None:
+def check_faults(faults, engine: str, *, compose: str = "none", clock: str = "lockstep") -> None:
     """One-line error (exit 2) for a fault the chosen engine cannot inject."""
     kills = [fault for fault in faults if fault.kind == "node.kill"]
     for fault in faults:
@@ -98,6 +98,11 @@ def check_faults(faults, engine: str, *, compose: str = "none") -> None:
         if engine != "inprocess" and compose != "none":
             raise FaultSpecError(f"--fault {fault.text}: the fault relay runs with the seven-process graph only "
                                  "(--compose none)")
+        if engine != "inprocess" and clock != "lockstep":
+            # tried: a realtime graph with the relay ran, but its recorder (volatile readers) missed the first
+            # 0.8 s of the plant's topics on this loaded host; not tested, so not offered
+            raise FaultSpecError(f"--fault {fault.text}: the ROS engine injects faults in lockstep only "
+                                 "(--clock lockstep)")
         if fault.kind == "node.kill" and fault.node == "integrator":
             # the lockstep plant waits for every command; without the integrator it would need an inverter-side
             # command timeout (not implemented)
