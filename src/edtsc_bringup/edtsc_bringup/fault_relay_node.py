@@ -72,11 +72,16 @@ class FaultRelayNode(Node):
         serialize = FastSerializer(topic).serialize
         deserializer = FastDeserializer(topic)
 
+        newest = [-1]
+
         def callback(raw: bytes) -> None:
             try:
                 stamp, value = deserializer.deserialize(raw)
             except struct.error:
                 return  # truncated bytes: what a node would drop too
+            if stamp <= newest[0]:
+                return  # a re-sent step (the plant repeats step 0 while the graph matches): the stage saw it once
+            newest[0] = stamp
             handler(topic.name, publisher, serialize, raw, stamp, value)
 
         self.create_subscription(message_class(topic.msgtype), raw_topic(topic.name), callback, STEP_QOS, raw=True)

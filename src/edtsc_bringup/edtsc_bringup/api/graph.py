@@ -540,7 +540,7 @@ RECORDER_NICENESS = 10
 # integrator: sequential by nature) on the first half, the nodes working beside it (torque observer, slip
 # controller, recorder) on the second, so side work never takes the core the chain's next node needs and no process
 # migrates between cores (docs/measurements.md). With one CPU nothing is pinned.
-CRITICAL_PATH = ("plant_node", "lateral_estimator_node", "yaw_controller_node", "integrator_node", RELAY_EXECUTABLE)
+CRITICAL_PATH = ("plant_node", "lateral_estimator_node", "yaw_controller_node", "integrator_node")
 
 
 def _cpu_set(executable: str) -> set[int] | None:
@@ -552,7 +552,8 @@ def _cpu_set(executable: str) -> set[int] | None:
         return None
     half = len(available) // 2
     # the composed stack holds the critical path's three core nodes: it shares their half with the plant
-    critical = executable in CRITICAL_PATH or executable == STACK_EXECUTABLE
+    # the fault relay sits on the path too: a faulted topic reaches the chain through it
+    critical = executable in (*CRITICAL_PATH, STACK_EXECUTABLE, RELAY_EXECUTABLE)
     return set(available[:half] if critical else available[half:])
 
 
