@@ -27,6 +27,7 @@ setup(
             "edtsc_stack = edtsc_bringup.stack_node:main",
             "car_adapter = edtsc_bringup.car_adapter_node:main",
             "foreign_publisher = edtsc_bringup.foreign_publisher:main",
+            "fault_relay_node = edtsc_bringup.fault_relay_node:main",
         ],
     },
 )
