@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 from mcap.reader import make_reader
-from mcap_ros2.decoder import DecoderFactory
+from mcap_messages import fields, read_decoded
 
 from edtsc_bringup.api.sim import execute, run_config
 from edtsc_common import topics
@@ -22,32 +22,6 @@ DURATION = 1.0  # [s] sim time: 200 steps, enough to cross the launch transient
 STEPS = round(DURATION / 0.005)
 # wall-clock or engine-specific by construction (see edtsc_bringup.api.engine): excluded from the comparison
 NOT_COMPARED = {topics.DIAGNOSTICS.name}
-
-
-def _read_with_mcap(bag: Path) -> dict[str, list]:
-    files = sorted(bag.glob("*.mcap"))
-    assert len(files) == 1, files
-    out: dict[str, list] = defaultdict(list)
-    with open(files[0], "rb") as stream:
-        reader = make_reader(stream, decoder_factories=[DecoderFactory()])
-        for _schema, channel, message, decoded in reader.iter_decoded_messages():
-            out[channel.topic].append((message.log_time, decoded))
-    return out
-
-
-def _fields(msg, prefix: str = "") -> dict[str, object]:
-    """Flatten a decoded message into path -> value (sequences as tuples)."""
-    out: dict[str, object] = {}
-    for name in getattr(msg, "__slots__", ()) or vars(msg):
-        value = getattr(msg, name)
-        key = f"{prefix}{name}"
-        if hasattr(value, "__slots__") or hasattr(value, "__dict__"):
-            out.update(_fields(value, key + "."))
-        elif isinstance(value, (list, tuple)):
-            out[key] = tuple(_fields(v) if hasattr(v, "__slots__") else v for v in value)
-        else:
-            out[key] = value
-    return out
 
 
 @pytest.fixture(scope="module")
@@ -62,7 +36,7 @@ def bags(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
 
 
 def test_ros_graph_bag_holds_every_contract_topic_once_per_step(bags: dict[str, Path]) -> None:
-    messages = _read_with_mcap(bags["ros"])
+    messages = read_decoded(bags["ros"])
     for topic in topics.CONTRACT:
         assert topic.name in messages, f"{topic.name} not recorded"
         if topic.per_step:
@@ -73,15 +47,15 @@ def test_ros_graph_bag_holds_every_contract_topic_once_per_step(bags: dict[str, 
 
 @pytest.mark.parametrize("graph", ["ros", "stack"])  # seven processes, or the core nodes composed in one
 def test_inprocess_engine_equals_the_ros_graph_in_lockstep(bags: dict[str, Path], graph: str) -> None:
-    ros = _read_with_mcap(bags[graph])
-    inprocess = _read_with_mcap(bags["inprocess"])
+    ros = read_decoded(bags[graph])
+    inprocess = read_decoded(bags["inprocess"])
     for topic in topics.CONTRACT:
         if topic.name in NOT_COMPARED:
             continue
         assert len(ros[topic.name]) == len(inprocess[topic.name]), topic.name
         for (t_ros, m_ros), (t_in, m_in) in zip(ros[topic.name], inprocess[topic.name], strict=True):
             assert t_ros == t_in
-            a, b = _fields(m_ros), _fields(m_in)
+            a, b = fields(m_ros), fields(m_in)
             if topic is topics.STEP_TIMING:  # wall-clock age of the command: 0 in process by construction
                 a.pop("command_age"), b.pop("command_age")
             assert a == b, f"{topic.name} at {t_ros} ns differs: " + ", ".join(
@@ -101,22 +75,22 @@ def current_bags(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
 
 
 def test_inprocess_engine_equals_the_ros_graph_on_the_current_interface(current_bags: dict[str, Path]) -> None:
-    ros = _read_with_mcap(current_bags["ros"])
-    inprocess = _read_with_mcap(current_bags["inprocess"])
+    ros = read_decoded(current_bags["ros"])
+    inprocess = read_decoded(current_bags["inprocess"])
     assert len(ros[topics.CURRENT.name]) == STEPS  # recorded, one set-point pair per step
     for topic in (*topics.CONTRACT, topics.CURRENT):
         if topic.name in NOT_COMPARED:
             continue
         assert len(ros[topic.name]) == len(inprocess[topic.name]), topic.name
         for (t_ros, m_ros), (t_in, m_in) in zip(ros[topic.name], inprocess[topic.name], strict=True):
-            a, b = _fields(m_ros), _fields(m_in)
+            a, b = fields(m_ros), fields(m_in)
             if topic is topics.STEP_TIMING:
                 a.pop("command_age"), b.pop("command_age")
             assert t_ros == t_in and a == b, f"{topic.name} at {t_ros} ns differs"
 
 
 def test_lockstep_ros_graph_never_misses_a_command(bags: dict[str, Path]) -> None:
-    timing = _read_with_mcap(bags["ros"])[topics.STEP_TIMING.name]
+    timing = read_decoded(bags["ros"])[topics.STEP_TIMING.name]
     assert not any(m.deadline_missed for _, m in timing)
     assert all(m.command_step == m.step for _, m in timing)
     assert all(math.isfinite(m.command_age) and m.command_age >= 0 for _, m in timing)
@@ -138,8 +112,8 @@ def test_inprocess_runs_with_the_same_seed_are_bit_identical(tmp_path: Path) -> 
     assert a.keys() == b.keys()
     for name in a:
         if name == topics.DIAGNOSTICS.name:  # serialised by rclpy, whose alignment padding is uninitialised
-            decoded_a, decoded_b = _read_with_mcap(first.bag)[name], _read_with_mcap(second.bag)[name]
-            assert [(t, _fields(m)) for t, m in decoded_a] == [(t, _fields(m)) for t, m in decoded_b]
+            decoded_a, decoded_b = read_decoded(first.bag)[name], read_decoded(second.bag)[name]
+            assert [(t, fields(m)) for t, m in decoded_a] == [(t, fields(m)) for t, m in decoded_b]
         else:
             assert a[name] == b[name], f"{name}: message bytes differ between two runs with the same seed"
 

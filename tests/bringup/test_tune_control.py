@@ -83,8 +83,15 @@ def test_the_study_starts_from_the_configured_values_when_they_lie_in_the_space(
     from edtsc_common.config import load_config
 
     configured = load_config().values_dict()
-    space = {"fis.gain": (0.1, 0.5, False), "fis.yaw_integral_gain": (0.0, 30.0, False)}
+    gain, k_i = float(configured["fis.gain"]), float(configured["fis.yaw_integral_gain"])
+    space = {"fis.gain": (0.5 * gain, 2.0 * gain, False), "fis.yaw_integral_gain": (0.0, 2.0 * k_i, False)}
     start = tc._defaults_in_space(space, {}, [], "fis")
-    assert start == {key: float(configured[key]) for key in space}
-    assert tc._defaults_in_space(space, {"fis.gain": 0.9}, [], "fis") == {}  # outside: no start trial
-    assert tc._defaults_in_space(space, {"fis.gain": 0.2}, [], "fis")["fis.gain"] == 0.2  # --set is the start
+    assert start == {"fis.gain": gain, "fis.yaw_integral_gain": k_i}
+    assert tc._defaults_in_space(space, {"fis.gain": 3.0 * gain}, [], "fis") == {}  # outside: no start trial
+    assert tc._defaults_in_space(space, {"fis.gain": 0.7 * gain}, [], "fis")["fis.gain"] == 0.7 * gain  # --set
+
+
+@pytest.mark.parametrize("mode", ["fis", "independent"])
+def test_the_default_search_space_holds_the_defaults(mode: str) -> None:
+    # else a re-tune cannot start from the defaults (the sampler's first trial)
+    assert tc._defaults_in_space(tc.DEFAULT_SPACES[mode], {}, [], mode)

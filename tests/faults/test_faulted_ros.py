@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 from mcap.reader import make_reader
-from mcap_ros2.decoder import DecoderFactory
+from mcap_messages import fields, read_decoded
 
 from edtsc_bringup.api.sim import execute, run_config
 from edtsc_bringup.bagio.reader import custom_data
@@ -34,25 +34,7 @@ NOT_COMPARED = {topics.DIAGNOSTICS.name}
 
 
 def _read(bag: Path) -> dict[str, list]:
-    files = sorted(bag.glob("*.mcap"))
-    assert len(files) == 1, files
-    out: dict[str, list] = defaultdict(list)
-    with open(files[0], "rb") as stream:
-        reader = make_reader(stream, decoder_factories=[DecoderFactory()])
-        for _schema, channel, message, decoded in reader.iter_decoded_messages():
-            out[channel.topic].append((message.log_time, _fields(decoded)))
-    return out
-
-
-def _fields(msg, prefix: str = "") -> dict[str, object]:
-    out: dict[str, object] = {}
-    for name in getattr(msg, "__slots__", ()) or vars(msg):
-        value = getattr(msg, name)
-        if hasattr(value, "__slots__") or hasattr(value, "__dict__"):
-            out.update(_fields(value, f"{prefix}{name}."))
-        else:
-            out[f"{prefix}{name}"] = tuple(value) if isinstance(value, list) else value
-    return out
+    return {topic: [(time, fields(msg)) for time, msg in messages] for topic, messages in read_decoded(bag).items()}
 
 
 @pytest.fixture(scope="module")

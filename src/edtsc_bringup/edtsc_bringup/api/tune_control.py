@@ -97,12 +97,14 @@ SCENARIOS: tuple[Case, ...] = (
 # KEY -> (low, high, log): the gains each mode's controller reads (a table per mode, alike by design)
 DEFAULT_SPACES: dict[str, dict[str, tuple[float, float, bool]]] = {
     "fis": {
-        "fis.gain": (0.1, 0.5, False),
-        "fis.yaw_rate_error_range": (0.05, 0.4, True),
-        "fis.traction_gain": (0.0, 1.0, False),
-        "fis.yaw_integral_gain": (0.0, 30.0, False),
-        "fis.reference_feedforward_time": (0.0, 0.08, False),
-        "fis.schedule_speed_exponent": (-1.0, 0.5, False),
+        # the ranges of the study behind the defaults (docs/tuning/fis/), each holding its default
+        "fis.gain": (0.15, 0.8, False),
+        "fis.yaw_rate_error_range": (0.1, 0.6, True),
+        "fis.traction_gain": (0.0, 0.2, False),
+        "fis.yaw_integral_gain": (0.0, 40.0, False),
+        "fis.reference_feedforward_time": (0.0, 0.06, False),
+        "fis.reference_feedforward_speed_exponent": (-0.5, 3.0, False),
+        "fis.schedule_speed_exponent": (-0.6, 0.4, False),
     },
     "independent": {
         "yaw_controller.proportional_gain": (1000.0, 15000.0, True),
