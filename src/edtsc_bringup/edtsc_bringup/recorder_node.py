@@ -35,8 +35,34 @@ from edtsc_common.errors import ParameterError
 from edtsc_common.qos import ANY_PROFILE_LOSSLESS_QOS
 from edtsc_common.ros_node import LATCHED_QOS, STEP_QOS, message_class, run_node
 
+__all__ = ["RecentMessages", "RecorderNode", "main"]
+
 POLL_PERIOD = 0.01  # [s] between two drains of the readers: 2-5 steps of a lockstep run, 2 of a realtime one
 FINAL_DIAGNOSTICS_GRACE = 0.2  # [s] of polling after the last step arrived, for the nodes' final statuses
+
+
+class RecentMessages:
+    """Which per-step messages were written already, to drop byte-identical re-sends (the plant re-sends step 0
+    until the graph is matched) and nothing else: a second publisher's message of the same step (the
+    ``foreign.command`` fault's, before or after the integrator's) differs from the first in its bytes and is
+    recorded too, also when it arrives after later steps. Remembers the messages of the newest ``window`` stamps
+    (a re-send older than those is written again: none happens, the re-sends are of step 0 before the run)."""
+
+    def __init__(self, window: int = 64) -> None:
+        self._window = window
+        self._by_stamp: dict[int, set[bytes]] = {}
+
+    def first(self, stamp: int, raw: bytes) -> bool:
+        """True (and remembered) if no message of ``stamp`` with exactly these bytes was seen."""
+        payloads = self._by_stamp.get(stamp)
+        if payloads is None:
+            payloads = self._by_stamp[stamp] = set()
+            if len(self._by_stamp) > self._window:
+                del self._by_stamp[min(self._by_stamp)]
+        elif raw in payloads:
+            return False
+        payloads.add(bytes(raw))
+        return True
 
 
 class RecorderNode(Node):
@@ -85,16 +111,13 @@ class RecorderNode(Node):
 
     def _writer_for(self, name: str):
         bag = self._bag
-        last_stamp = [-1]
-        deduplicate = topics.BY_NAME[name].per_step
+        seen = RecentMessages() if topics.BY_NAME[name].per_step else None
 
         def write(raw: bytes) -> None:
             self._delivered += 1
             stamp = cdr_stamp_ns(raw)
-            if deduplicate:
-                if stamp <= last_stamp[0]:
-                    return  # the plant re-sends step 0 if the graph was not fully matched yet: keep one copy
-                last_stamp[0] = stamp
+            if seen is not None and not seen.first(stamp, raw):
+                return  # the plant re-sends step 0 if the graph was not fully matched yet: keep one copy
             bag.write(name, raw, stamp)
 
         return write

@@ -12,7 +12,10 @@ faulted topics: their publishers are remapped to ``<topic>/raw`` (``--ros-args -
 the fault stage delivers, with notices of what it withholds so that lockstep goes on (edtsc_common.fault_wire). The
 recorder reads the plant's raw topics (the bag holds what the plant published, as in process). ``node.kill``: the
 launcher SIGKILLs the node when the relay says the sim reached T, logs it, reports it on /diagnostics and in the
-bag's metadata (``edtsc.node_kill``), and the run goes on without it.
+bag's metadata (``edtsc.node_kill``), and the run goes on without it. ``foreign.command@T:D``: one more process,
+edtsc_bringup.foreign_publisher, publishes the token-less command on /motors/voltage_command from T for D (stamped
+as the step of the /clock it follows); the plant rejects and counts it whatever the arrival order (its token check
+comes before the step match), so lockstep stays deterministic.
 """
 
 from __future__ import annotations
@@ -48,6 +51,7 @@ COMPOSITIONS = ("none", "stack")  # stack: the core nodes in one process (edtsc_
 # the processes of managed nodes: started unconfigured (autostart false), brought up by the launcher (_bring_up)
 MANAGED_EXECUTABLES = frozenset({*(spec.executable for spec in NODES if spec.make_core is not None), STACK_EXECUTABLE})
 RELAY_EXECUTABLE = "fault_relay_node"  # (edtsc_bringup) the fault stage of a run with --fault
+FOREIGN_EXECUTABLE = "foreign_publisher"  # (edtsc_bringup) the second command publisher of foreign.command
 
 
 def executable_path(package: str, executable: str) -> Path:
@@ -93,6 +97,8 @@ def relayed_endpoints(expected: Mapping[str, tuple[int, int]], plan: RelayPlan, 
     its publisher); the killed node's outputs go through the relay; the notices (``notices``: read by every core
     node) and the kill request (read by the launcher); the relay's tick on the driver input."""
     out = dict(expected)
+    if not plan.active:
+        return out
     for name in plan.plant_topics:
         publishers, subscribers = out[name]
         out[raw_topic(name)] = (publishers, 2)
@@ -106,6 +112,25 @@ def relayed_endpoints(expected: Mapping[str, tuple[int, int]], plan: RelayPlan, 
             publishers, subscribers = out[T.DRIVER.name]
             out[T.DRIVER.name] = (publishers, subscribers + 1)
     return out
+
+
+def foreign_endpoints(expected: Mapping[str, tuple[int, int]]) -> dict[str, tuple[int, int]]:
+    """``expected`` with the foreign publisher in the graph: one more publisher of the voltage command, one more
+    reader of /clock."""
+    out = dict(expected)
+    publishers, subscribers = out[T.VOLTAGE.name]
+    out[T.VOLTAGE.name] = (publishers + 1, subscribers)
+    publishers, subscribers = out.get(T.CLOCK.name, (1, 0))
+    out[T.CLOCK.name] = (publishers, subscribers + 1)
+    return out
+
+
+def split_foreign(faults: Sequence[FaultSpec]) -> tuple[tuple[FaultSpec, ...], FaultSpec | None]:
+    """(the relay's faults, the one ``foreign.command`` or None); GraphError for a second one (one process)."""
+    foreign = [f for f in faults if f.kind == "foreign.command"]
+    if len(foreign) > 1:
+        raise GraphError(f"--fault {foreign[1].text}: one foreign.command per ROS run (one foreign publisher)")
+    return tuple(f for f in faults if f.kind != "foreign.command"), (foreign[0] if foreign else None)
 
 
 def nested_parameters(values: Mapping[str, Any]) -> dict[str, Any]:
@@ -223,8 +248,11 @@ def _node_arguments(executable: str, config: Config, *, workdir: Path, out: Path
         args += ["-p", "autostart:=false"]
         if plan.active and lockstep:
             args += ["-p", "fault_notices:=true"]
+    if executable == FOREIGN_EXECUTABLE:
+        foreign = split_foreign(faults)[1]
+        return ["-p", f"start:={float(foreign.start)!r}", "-p", f"duration:={float(foreign.duration)!r}"]
     if executable == RELAY_EXECUTABLE:
-        relay = {"faults": [f.text for f in faults], "seed": int(config["run.seed"].value),
+        relay = {"faults": [f.text for f in split_foreign(faults)[0]], "seed": int(config["run.seed"].value),
                  "report_file": str(workdir / "fault_lost.yaml")}
         (workdir / "relay.yaml").write_text(yaml.safe_dump({"/**": {"ros__parameters": relay}}))
         return ["--params-file", str(workdir / "relay.yaml")]
@@ -260,9 +288,14 @@ def _run_graph(config: Config, *, domain_id: int, out: Path, progress: Callable[
     if out.exists():
         raise GraphError(f"{out}: output bag already exists")
     executables = graph_processes(compose)
-    plan = relay_plan(faults, CONTROL_PERIOD)
+    relayed, foreign = split_foreign(faults)
+    if foreign is not None and config["command.interface"].value != "voltage":
+        raise GraphError(f"--fault {foreign.text}: the foreign publisher sends volts; needs command.interface voltage")
+    plan = relay_plan(relayed, CONTROL_PERIOD)
     if plan.active:
         executables.append((RELAY_EXECUTABLE, executable_path("edtsc_bringup", RELAY_EXECUTABLE)))
+    if foreign is not None:
+        executables.append((FOREIGN_EXECUTABLE, executable_path("edtsc_bringup", FOREIGN_EXECUTABLE)))
     lockstep = config["run.clock"].value == "lockstep"
     workdir = Path(tempfile.mkdtemp(prefix="edtsc-graph-"))
     params_file = write_params_file(config, workdir / "params.yaml")
@@ -272,6 +305,8 @@ def _run_graph(config: Config, *, domain_id: int, out: Path, progress: Callable[
     expected = expected_endpoints(config.values_dict(), compose)
     if plan.active:
         expected = relayed_endpoints(expected, plan, notices=lockstep)
+    if foreign is not None:
+        expected = foreign_endpoints(expected)
     killer = _Killer(plan, workdir / "node_kill.yaml") if plan.killed else None
     try:
         for executable, path in executables:
@@ -498,7 +533,7 @@ def _wait_for_end(launcher: _LauncherNode, processes, logs, *, progress, end_tim
     run_started = time.perf_counter()
     last_report = 0.0
     plant, recorder = processes["plant_node"], processes["recorder_node"]
-    allow = ["plant_node", "recorder_node"]
+    allow = ["plant_node", "recorder_node", FOREIGN_EXECUTABLE]  # the foreign publisher ends after its window
     while plant.poll() is None or recorder.poll() is None:
         launcher.spin()
         if killer is not None:

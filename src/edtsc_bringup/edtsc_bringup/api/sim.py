@@ -45,7 +45,8 @@ def execute(config: Config, *, engine: str, out: Path, label: str | None = None,
     ``faults``: parsed ``--fault`` specs (edtsc_common.faults)."""
     if out.exists():
         raise ParameterError(f"--out {out}: already exists")
-    check_faults(faults, engine, compose=compose, clock=config["run.clock"].value)
+    check_faults(faults, engine, compose=compose, clock=config["run.clock"].value,
+                 interface=config["command.interface"].value)
     show = None if quiet else progress_printer(label or config["scenario.name"].value)
     if engine == "inprocess":
         from edtsc_bringup.api.engine import run_inprocess
@@ -79,15 +80,17 @@ def sim_command(*, out: Path, scenario: str | None = None, mode: str | None = No
     return 0 if result.complete else 1
 
 
-# wire faults both engines apply (the ROS engine through its fault relay, edtsc_bringup.fault_relay_node); the
-# in-process engine also a foreign command publisher (api/faulted.py); node.kill needs processes (the ROS graph)
+# wire faults both engines apply (the ROS engine through its fault relay, edtsc_bringup.fault_relay_node); both a
+# foreign command publisher (api/faulted.py; the ROS engine: the foreign_publisher process); node.kill needs
+# processes (the ROS graph)
 _WIRE_FAULTS = ("imu.dropout", "imu.nan", "imu.bias", "wheels.stuck", "wheels.loss", "feedback.delay",
                 "driver.burst_loss")
 _INPROCESS_FAULTS = (*_WIRE_FAULTS, "foreign.command")
-_ROS_FAULTS = (*_WIRE_FAULTS, "node.kill")
+_ROS_FAULTS = (*_WIRE_FAULTS, "node.kill", "foreign.command")
 
 
-def check_faults(faults, engine: str, *, compose: str = "none", clock: str = "lockstep") -> None:
+def check_faults(faults, engine: str, *, compose: str = "none", clock: str = "lockstep",
+                 interface: str = "voltage") -> None:
     """One-line error (exit 2) for a fault the chosen engine cannot inject."""
     kills = [fault for fault in faults if fault.kind == "node.kill"]
     for fault in faults:
@@ -112,3 +115,9 @@ def check_faults(faults, engine: str, *, compose: str = "none", clock: str = "lo
                                  "source; not implemented (the plant has no command timeout yet)")
     if len(kills) > 1:
         raise FaultSpecError(f"--fault {kills[1].text}: one node.kill per run")
+    foreign = [fault for fault in faults if fault.kind == "foreign.command"]
+    if engine != "inprocess" and len(foreign) > 1:
+        raise FaultSpecError(f"--fault {foreign[1].text}: one foreign.command per ROS run (one foreign publisher)")
+    if engine != "inprocess" and foreign and interface != "voltage":
+        raise FaultSpecError(f"--fault {foreign[0].text}: the foreign publisher sends volts on "
+                             "/motors/voltage_command; needs command.interface voltage")
