@@ -6,11 +6,13 @@ plant's /clock and, for every control step whose sim time t is in [``start``, ``
 with ``run_token`` (default 0: none) on the command's QoS of ``qos.profile`` (it matches the plant's reader). It
 ends once its window is over, after its messages are acknowledged, and reports how many it published (its
 ``published`` count, on stdout and as a ``foreign_publisher`` status on /diagnostics), so that a bag can be checked
-against it. The in-process engine publishes the same command (api/faulted.py); the graph engine can start this
-executable for ``--fault foreign.command`` (not wired yet).
+against it. With ``linger`` it stays up after its window until SIGINT instead: the graph engine
+(api/graph.py, ``--fault foreign.command``) starts it so, because a writer that exits takes its last samples with
+it (Fast DDS shared memory: its final /diagnostics status was missing from the bag when it exited at once). The
+in-process engine publishes the same command (api/faulted.py).
 
 Parameters: ``start`` [s] and ``duration`` [s] of sim time, ``run_token`` [-], ``qos.profile`` (lockstep | car),
-``motor.supply_voltage`` [V] (config/'s by default).
+``motor.supply_voltage`` [V] (config/'s by default), ``linger`` (bool, default false).
 """
 
 from __future__ import annotations
@@ -44,6 +46,7 @@ class ForeignPublisher(Node):
         start = float(self.declare_parameter("start", 0.0).value)
         duration = float(self.declare_parameter("duration", math.inf).value)
         token = int(self.declare_parameter("run_token", 0).value)
+        self._linger = bool(self.declare_parameter("linger", False).value)
         profile = self.declare_parameter("qos.profile", "lockstep").value
         supply = float(self.declare_parameter(
             "motor.supply_voltage", float(load_config().values_dict()["motor.supply_voltage"])).value)
@@ -63,11 +66,12 @@ class ForeignPublisher(Node):
         self.create_subscription(Clock, topics.CLOCK.name, self._on_clock, STEP_QOS)
         self.published = 0
         self._last_step = -1
+        self._finished = False
         self.done = Future()
 
     def _on_clock(self, clock: Clock) -> None:
         step = (clock.clock.sec * 1_000_000_000 + clock.clock.nanosec) // STEP_NS
-        if step <= self._last_step or self.done.done():
+        if step <= self._last_step or self._finished:
             return  # a re-sent step 0, or after the window
         self._last_step = step
         if self._first <= step < self._end:
@@ -77,20 +81,23 @@ class ForeignPublisher(Node):
             self._finish(step)
 
     def _finish(self, step: int) -> None:
-        self._publisher.wait_for_all_acked(Duration(seconds=2.0))
+        if not self._linger:  # about to exit: the commands acknowledged first
+            self._publisher.wait_for_all_acked(Duration(seconds=2.0))
         array = DiagnosticArray()
         array.header.stamp.sec, array.header.stamp.nanosec = divmod(step * STEP_NS, 1_000_000_000)
         array.status = [DiagnosticStatus(level=DiagnosticStatus.OK, name="foreign_publisher",
                                          message=f"published {self.published} command(s)", hardware_id="edtsc-sil",
                                          values=[KeyValue(key="published", value=str(self.published))])]
         self._diagnostics.publish(array)
-        self._diagnostics.wait_for_all_acked(Duration(seconds=1.0))
         print(f"foreign_publisher: published {self.published}", flush=True)
-        self.done.set_result(self.published)
+        self._finished = True
+        if not self._linger:  # (lingering: no wait here, the run may end before an acknowledgement comes)
+            self._diagnostics.wait_for_all_acked(Duration(seconds=1.0))
+            self.done.set_result(self.published)
 
     def close(self) -> None:
         """On every exit path (also Ctrl-C before the window ended): the count so far on stdout."""
-        if not self.done.done():
+        if not self._finished:
             print(f"foreign_publisher: published {self.published}", flush=True)
 
 

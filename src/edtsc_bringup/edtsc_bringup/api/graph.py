@@ -250,7 +250,8 @@ def _node_arguments(executable: str, config: Config, *, workdir: Path, out: Path
             args += ["-p", "fault_notices:=true"]
     if executable == FOREIGN_EXECUTABLE:
         foreign = split_foreign(faults)[1]
-        return ["-p", f"start:={float(foreign.start)!r}", "-p", f"duration:={float(foreign.duration)!r}"]
+        return ["-p", f"start:={float(foreign.start)!r}", "-p", f"duration:={float(foreign.duration)!r}",
+                "-p", "linger:=true"]  # up until the run ends: its last status reaches the recorder
     if executable == RELAY_EXECUTABLE:
         relay = {"faults": [f.text for f in split_foreign(faults)[0]], "seed": int(config["run.seed"].value),
                  "report_file": str(workdir / "fault_lost.yaml")}
@@ -533,7 +534,7 @@ def _wait_for_end(launcher: _LauncherNode, processes, logs, *, progress, end_tim
     run_started = time.perf_counter()
     last_report = 0.0
     plant, recorder = processes["plant_node"], processes["recorder_node"]
-    allow = ["plant_node", "recorder_node", FOREIGN_EXECUTABLE]  # the foreign publisher ends after its window
+    allow = ["plant_node", "recorder_node"]
     while plant.poll() is None or recorder.poll() is None:
         launcher.spin()
         if killer is not None:
