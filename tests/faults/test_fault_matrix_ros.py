@@ -139,3 +139,17 @@ def test_after_the_kill_the_torque_observer_runs_its_no_lateral_input_reference(
         estimate = core.step(*(values[k] for values in inputs), lateral.get(k - 1))
         assert estimate == traction[k], k
     assert max(traction) > kill_step + 100 and kill_step - 1 in lateral and kill_step not in lateral
+
+
+FOREIGN = next(spec for spec, _ in CASES if spec.startswith("foreign.command"))
+
+
+def test_a_foreign_publisher_through_the_launcher_is_rejected_and_counted() -> None:
+    """Every command of the foreign publisher's window (D / dt of them) rejected and counted by the plant, as in
+    process; the integrator's commands and levels equal the in-process engine's (test above) and the car's
+    ground truth the fault-free run's (its path and slip)."""
+    ros, inprocess = ros_case(FOREIGN), run_case("dlc100", FOREIGN)
+    expected = round(parse_fault(FOREIGN).duration / CONTROL_PERIOD)
+    assert ros.rejected_commands == inprocess.rejected_commands == expected
+    assert np.array_equal(ros.body_slip, nominal().body_slip)
+    assert np.array_equal(ros.path_error, nominal().path_error)

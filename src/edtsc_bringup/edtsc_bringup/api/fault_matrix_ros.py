@@ -7,6 +7,8 @@ replaying the integrator's inputs as the graph delivered them (the plant's recor
 seeded :class:`~edtsc_common.faults.FaultStage` the relay ran, the estimates and controls as recorded, None where
 a step is missing) through a fresh integrator core, and checks that the replay's every command equals the
 recorded one bit for bit (a ValueError at the first step that differs): the levels are then the recorded run's.
+``foreign.command``: the launcher's foreign publisher, not the relay; the integrator's commands are those with the
+run's token, and the row's ``rejected_commands`` is the plant's final ``plant/command_integrity`` count.
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ from edtsc_bringup.api.sim import execute, run_config
 from edtsc_bringup.bagio.reader import custom_data, read_messages
 from edtsc_common import topics
 from edtsc_common.cdr import FastDeserializer
+from edtsc_common.command_token import run_token
 from edtsc_common.fault_wire import relay_plan
 from edtsc_common.faults import FaultStage, parse_fault
 from edtsc_common.node_specs import by_name
@@ -36,6 +39,8 @@ ROS_CASES: tuple[tuple[str, int | None], ...] = (
     # the yaw controller needs the lateral estimate: no yaw input from T on, the differential action alone; the
     # torque observer goes on with its no-lateral-input reference
     ("node.kill@{T}:lateral_estimator", 1),
+    # a second, token-less publisher (the launcher's foreign_publisher process): rejected by the plant, no fallback
+    ("foreign.command@{T}:0.5", None),
 )
 PLANT_CHAIN = (topics.IMU, topics.WHEELS, topics.MOTOR_FEEDBACK, topics.DRIVER)
 CHAIN_TOPICS = (topics.TRACTION, topics.LATERAL, topics.YAW, topics.SLIP)
@@ -54,28 +59,38 @@ def run_ros_case(scenario: str, spec: str | None, out: Path, *, mode: str = "fis
     return bag_case(out, scenario, spec, config.values_dict())
 
 
-def _by_step(messages, topic) -> dict[int, object]:
+def _by_step(messages, topic, token: int | None = None) -> dict[int, object]:
+    """Step -> message of ``topic``; ``token``: only the commands carrying it (the integrator's, not a foreign one)."""
     deserialize = FastDeserializer(topic).deserialize
     out = {}
     for _, raw in messages.get(topic.name, ()):
         stamp, value = deserialize(bytes(raw))
-        out[stamp // STEP_NS] = value
+        if token is None or value.run_token == token:
+            out[stamp // STEP_NS] = value
     return out
+
+
+def _rejected_commands(statuses) -> int:
+    """The plant's last ``plant/command_integrity`` count (0 without one); ``statuses``: DiagnosticStatus."""
+    counts = [int({v.key: v.value for v in s.values}["rejected_commands"]) for s in statuses
+              if s.name == "plant/command_integrity"]
+    return counts[-1] if counts else 0
 
 
 def bag_case(bag: Path, scenario: str, spec: str | None, values) -> FaultRun:
     """The matrix record of a ROS bag (module docstring)."""
     messages = read_messages(bag, raw=True)
     steps = int(custom_data(bag)["edtsc.steps"])
-    recorded = {t.name: _by_step(messages, t) for t in (*PLANT_CHAIN, *CHAIN_TOPICS, topics.VOLTAGE,
-                                                         topics.GROUND_TRUTH)}
+    recorded = {t.name: _by_step(messages, t) for t in (*PLANT_CHAIN, *CHAIN_TOPICS, topics.GROUND_TRUTH)}
+    recorded[topics.VOLTAGE.name] = _by_step(messages, topics.VOLTAGE, token=run_token(values))
     faults = (parse_fault(spec),) if spec else ()
+    wire = tuple(f for f in faults if f.kind != "foreign.command")  # the relay's (foreign: the launcher's process)
     seed = int(values["run.seed"])
     stage = FaultStage(faults, seed=seed, dt=CONTROL_PERIOD)
-    plan = relay_plan(faults, CONTROL_PERIOD)
+    plan = relay_plan(wire, CONTROL_PERIOD)
     integrator = build_closed_loop(values).integrator
     names = [name for name, _ in by_name("integrator").inputs]
-    fault_topic = faults[0].topic if faults else ""
+    fault_topic = wire[0].topic if wire else ""
     commands, levels, caused, withheld = [], [], [], []
     for k in range(steps):
         delivered = {}
@@ -95,10 +110,11 @@ def bag_case(bag: Path, scenario: str, spec: str | None, values) -> FaultRun:
         caused.append(bool(integrator.fallback.causes))
         withheld.append(lost)
     truth = recorded[topics.GROUND_TRUTH.name]
+    diagnostics = [(stamp, status) for stamp, array in
+                   read_messages(bag, [topics.DIAGNOSTICS.name])[topics.DIAGNOSTICS.name] for status in array.status]
     statuses = [(stamp // STEP_NS, status.name, int.from_bytes(status.level, "little")
                  if isinstance(status.level, bytes) else int(status.level), status.message)
-                for stamp, array in read_messages(bag, [topics.DIAGNOSTICS.name])[topics.DIAGNOSTICS.name]
-                for status in array.status]
+                for stamp, status in diagnostics]
     lost_counts = json.loads(custom_data(bag).get("edtsc.fault_lost", "{}"))
     params = integrator.fallback_params
     return FaultRun(scenario=scenario, spec=spec or "none", commands=np.array(commands), levels=np.array(levels),
@@ -107,4 +123,5 @@ def bag_case(bag: Path, scenario: str, spec: str | None, values) -> FaultRun:
                     caused=np.array(caused), withheld=np.array(withheld), statuses=statuses, lost=lost_counts,
                     unpublished={t.name: steps - len(recorded[t.name]) for t in CHAIN_TOPICS
                                  if len(recorded[t.name]) < steps},
-                    recovery_time=params.recovery_time, recovery_rate=params.recovery_rate)
+                    recovery_time=params.recovery_time, recovery_rate=params.recovery_rate,
+                    rejected_commands=_rejected_commands(status for _, status in diagnostics))
