@@ -7,8 +7,8 @@ with ``run_token`` (default 0: none) on the command's QoS of ``qos.profile`` (it
 ends once its window is over, after its messages are acknowledged, and reports how many it published (its
 ``published`` count, on stdout and as a ``foreign_publisher`` status on /diagnostics), so that a bag can be checked
 against it. With ``linger`` it stays up after its window until SIGINT instead: the graph engine
-(api/graph.py, ``--fault foreign.command``) starts it so, because a writer that exits takes its last samples with
-it (Fast DDS shared memory: its final /diagnostics status was missing from the bag when it exited at once). The
+(api/graph.py, ``--fault foreign.command``) starts it so, without the acknowledgement waits before an exit: they
+outlasted the run's end and its final /diagnostics status reached the recorder after the bag was closed. The
 in-process engine publishes the same command (api/faulted.py).
 
 Parameters: ``start`` [s] and ``duration`` [s] of sim time, ``run_token`` [-], ``qos.profile`` (lockstep | car),
