@@ -47,7 +47,10 @@ def test_realtime_run_holds_200_hz_and_records_every_step(tmp_path: Path) -> Non
     for topic in topics.CONTRACT:
         if topic.per_step and topic not in plant_topics:
             count = len(messages[topic.name])
-            assert STEPS // 4 <= count <= STEPS, f"{topic.name}: {count} of {STEPS} steps"
+            # steps, not messages: the realtime integrator also steps from its timer when its trigger is late, and
+            # the late trigger's step then publishes the same stamp again (both recorded: each was published)
+            stamps = len({stamp for stamp, _ in messages[topic.name]})
+            assert STEPS // 4 <= stamps <= STEPS, f"{topic.name}: {stamps} of {STEPS} steps"
             assert (count < STEPS) == (f"{topic.name}={count}" in short), short
     timing = messages[topics.STEP_TIMING.name]
     # the plant runs from the start release at 200 Hz whether or not a command came: the first commands follow

@@ -62,6 +62,7 @@ RECORDER_TIMEOUT = 30.0  # [s] wall clock without recorder progress while held: 
 # samples go with it). 8 s, below the recorder's own 10 s done_timeout: at 2 s a ten-minute realtime soak on a loaded
 # host ended with the recorder 90 steps short of every plant topic
 RECORDER_FINAL_WAIT = 8.0
+REALTIME_MATCH_WAIT = 5.0  # [s] wall clock: a realtime start waits at most this long for its readers to match
 OUTPUTS = (topics.DRIVER, topics.WHEELS, topics.MOTOR_FEEDBACK, topics.GROUND_TRUTH, topics.STEP_TIMING)
 
 
@@ -115,6 +116,8 @@ class PlantNode(StepNode):
         self._latest: tuple[MotorVoltage, int, float] | None = None  # realtime: (command, its step, arrival)
         self._missed = 0
         self._running = False
+        self._match_deadline: float | None = None  # realtime start: until the readers have matched
+        self._match_timer = None
         if self._run.clock == "realtime":
             self._timer = self.create_timer(CONTROL_PERIOD, self._on_tick)
         else:
@@ -132,8 +135,29 @@ class PlantNode(StepNode):
             self._start()
 
     def _start(self) -> None:
+        if self._run.clock == "realtime" and not self._readers_matched():
+            # realtime publishes the sensors volatile (qos.profile car): a sample sent before a reader has matched
+            # is lost to it, and the launcher's release follows discovery, not matching (on a loaded host the
+            # recorder matched up to 0.8 s later and missed the first 130-155 steps). Wait until every
+            # discovered reader of each per-step topic has matched, at most REALTIME_MATCH_WAIT.
+            if self._match_deadline is None:
+                self._match_deadline = time.monotonic() + REALTIME_MATCH_WAIT
+                self._match_timer = self.create_timer(0.01, self._start)
+            if time.monotonic() < self._match_deadline:
+                return
+        if self._match_timer is not None:
+            self.destroy_timer(self._match_timer)
+            self._match_timer = None
+        if self._running:
+            return
         self._running = True
         self._publish_outputs()  # step 0; realtime then steps on the timer, lockstep on each command
+
+    def _readers_matched(self) -> bool:
+        """Every per-step publisher has matched as many subscriptions as the graph shows for its topic."""
+        publishers = {topics.IMU.name: self._imu, **{name: pub for name, (pub, _) in self._step_publishers.items()}}
+        return all(publisher.get_subscription_count() >= self.count_subscribers(name)
+                   for name, publisher in publishers.items())
 
     def _finish(self, *, await_recorder: bool = False) -> None:
         """End of the run: the last messages out, the final status, /sim/done; the process ends once the samples
