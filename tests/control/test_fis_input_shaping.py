@@ -102,3 +102,19 @@ def test_a_non_finite_reference_in_fis_mode_falls_back_to_the_differential_actio
     off, _ = VoltageIntegrator(DEFAULT, mode="off", dt=DT).control_step(DRIVER, yaw, NO_SLIP, TRACTION)
     assert (command.left, command.right) == (off.left, off.right)
     assert shaped.rejected_inputs == 1
+
+
+def test_a_leaky_integral_settles_at_the_error_times_its_leak_time() -> None:
+    # S_n = a S_n-1 + e dt with a = exp(-dt / tau): S_n = e dt (1 - a^n) / (1 - a), which tends to
+    # e dt / (1 - exp(-dt / tau)) ~ e tau (1 + dt / (2 tau)) instead of growing without bound
+    import math
+
+    k_i, error, tau = 8.0, 0.004, 0.2
+    shaped = integrator(yaw_integral_gain=k_i, yaw_integral_leak_time=tau)
+    yaw = YawControl(yaw_rate_reference=0.2, yaw_rate_error=error, yaw_moment=0.0)
+    a = math.exp(-DT / tau)
+    for n in range(1, 401):
+        out = shaped.shaped_yaw_rate_error(yaw, 20.0)
+        integral = error * DT * (1.0 - a**n) / (1.0 - a)
+        assert out == pytest.approx(error + k_i * integral, rel=1e-12)
+    assert shaped.yaw_error_integral == pytest.approx(error * tau, rel=DT / tau)

@@ -204,6 +204,7 @@ class VoltageIntegrator:
         self._yaw_integral_gain = fis.yaw_integral_gain
         self._feedforward_time = fis.reference_feedforward_time
         self._feedforward_exponent = fis.reference_feedforward_speed_exponent
+        self._integral_leak_time = fis.yaw_integral_leak_time
         self._rate_filter = fis.reference_rate_filter_time_constant
         self._slip_pid_weight = fis.slip_pid_weight
         self._error_filter = fis.yaw_error_filter_time_constant
@@ -292,7 +293,10 @@ class VoltageIntegrator:
         saturated = abs(unclipped) >= self._error_range and unclipped * error > 0.0
         if not saturated:  # conditional integration: no wind-up while the FIS input is clipped
             limit = self._integral_limit
-            self.yaw_error_integral = clamp(self.yaw_error_integral + error * self.dt, -limit, limit)
+            held = self.yaw_error_integral
+            if self._integral_leak_time > 0.0:  # a leaky integral forgets a corner's wind-up (module docstring)
+                held *= math.exp(-self.dt / self._integral_leak_time)
+            self.yaw_error_integral = clamp(held + error * self.dt, -limit, limit)
         return scale * (filtered + self._yaw_integral_gain * self.yaw_error_integral
                         - feedforward_time * self.reference_rate)
 

@@ -176,6 +176,7 @@ class FisParams(ParamGroup):
     yaw_integral_gain: float = spec("1/s", ge=0.0)  # k_I: yaw input e + k_I int(e) dt (PI-shaped)
     reference_feedforward_time: float = spec("s", ge=0.0)  # T_ff: yaw input minus T_ff dgamma_des/dt
     reference_feedforward_speed_exponent: float = spec("-", ge=-2.0, le=4.0)  # q: T_ff (v_s / v)^q
+    yaw_integral_leak_time: float = spec("s", ge=0.0)  # tau_S: S decays as exp(-t / tau_S); 0 = a pure integral
     reference_rate_filter_time_constant: float = spec("s", gt=0.0)  # tau of the dgamma_des/dt filter
     yaw_error_filter_time_constant: float = spec("s", ge=0.0)  # tau_e of the low-pass on gamma_err (0: none)
     slip_pid_weight: float = spec("-", ge=0.0, le=1.0)  # w_s: share of the slip PIDs' volts added under the FIS
