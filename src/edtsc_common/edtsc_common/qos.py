@@ -45,8 +45,11 @@ LOCKSTEP_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=Histor
                           durability=DurabilityPolicy.TRANSIENT_LOCAL)
 SENSOR_SUBSCRIPTION_QOS = QoSProfile(reliability=ReliabilityPolicy.BEST_EFFORT, history=HistoryPolicy.KEEP_LAST,
                                      depth=5, durability=DurabilityPolicy.VOLATILE)
-SENSOR_PUBLISHER_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=5,
-                                  durability=DurabilityPolicy.VOLATILE)
+# deep, as INTERNAL_PUBLISHER_QOS: a reliable reader that lags (the realtime SIL's recorder on a loaded host) is
+# resent what it missed from this history; with depth 5 it lost ~90 consecutive samples of every plant topic when
+# it fell 0.45 s behind. Best-effort readers (the core nodes') are not affected, and KEEP_LAST never blocks
+SENSOR_PUBLISHER_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
+                                  depth=1000, durability=DurabilityPolicy.VOLATILE)
 INTERNAL_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=10,
                           durability=DurabilityPolicy.VOLATILE)
 INTERNAL_PUBLISHER_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
