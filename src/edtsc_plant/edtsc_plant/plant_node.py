@@ -84,14 +84,7 @@ class PlantNode(StepNode):
         if params.plant.ideal_yaw_moment:
             raise ParameterError("plant.ideal_yaw_moment: in-process engine only; plant_node does not subscribe "
                                  "to /control/yaw")
-        # one step of a throw-away plant: numba compiles (or loads its cache) here, not in the first real step,
-        # which in realtime mode would stall the 200 Hz timer
-        warm_up = PlantSimulator(params, seed=self._run.seed)
-        warm_up.sensors()
-        warm_up.driver_input()
-        warm_up.ground_truth()
-        warm_up.step(MotorVoltage(left=0.0, right=0.0))
-        self._sim = PlantSimulator(params, seed=self._run.seed)
+        self._sim = _warmed_up_simulator(params, seed=self._run.seed)
         self.open_endpoints()
         self._max_steps = round(self._run.duration / CONTROL_PERIOD) if self._run.duration > 0 else None
         self.done = Future()
@@ -116,8 +109,8 @@ class PlantNode(StepNode):
         self._latest: tuple[MotorVoltage, int, float] | None = None  # realtime: (command, its step, arrival)
         self._missed = 0
         self._running = False
-        self._match_deadline: float | None = None  # realtime start: until the readers have matched
-        self._match_timer = None
+        self._match_timer = None  # realtime start: polls until the readers have matched (_start)
+        self._match_deadline = 0.0
         if self._run.clock == "realtime":
             self._timer = self.create_timer(CONTROL_PERIOD, self._on_tick)
         else:
@@ -131,7 +124,7 @@ class PlantNode(StepNode):
 
     # --- lifecycle ---------------------------------------------------------------------------------
     def _on_start(self, _msg: UInt64) -> None:
-        if not self._running:
+        if not self._running and self._match_timer is None:
             self._start()
 
     def _start(self) -> None:
@@ -140,16 +133,18 @@ class PlantNode(StepNode):
             # is lost to it, and the launcher's release follows discovery, not matching (on a loaded host the
             # recorder matched up to 0.8 s later and missed the first 130-155 steps). Wait until every
             # discovered reader of each per-step topic has matched, at most REALTIME_MATCH_WAIT.
-            if self._match_deadline is None:
-                self._match_deadline = time.monotonic() + REALTIME_MATCH_WAIT
-                self._match_timer = self.create_timer(0.01, self._start)
-            if time.monotonic() < self._match_deadline:
-                return
-        if self._match_timer is not None:
+            self._match_deadline = time.monotonic() + REALTIME_MATCH_WAIT
+            self._match_timer = self.create_timer(0.01, self._on_match_poll)
+            return
+        self._begin()
+
+    def _on_match_poll(self) -> None:
+        if self._readers_matched() or time.monotonic() >= self._match_deadline:
             self.destroy_timer(self._match_timer)
             self._match_timer = None
-        if self._running:
-            return
+            self._begin()
+
+    def _begin(self) -> None:
         self._running = True
         self._publish_outputs()  # step 0; realtime then steps on the timer, lockstep on each command
 
@@ -325,6 +320,17 @@ class PlantNode(StepNode):
                       foreign_commands=str(self._token_check.rejected),
                       recorder_holds=str(self._recorder_holds), recorder_hold_time=f"{self._held_seconds:.3f}")
         return values
+
+
+def _warmed_up_simulator(params, *, seed: int) -> PlantSimulator:
+    """A fresh plant after one step of a throw-away one: numba compiles (or loads its cache) here, not in the
+    first real step, which in realtime mode would stall the 200 Hz timer."""
+    warm_up = PlantSimulator(params, seed=seed)
+    warm_up.sensors()
+    warm_up.driver_input()
+    warm_up.ground_truth()
+    warm_up.step(MotorVoltage(left=0.0, right=0.0))
+    return PlantSimulator(params, seed=seed)
 
 
 def main(args: list[str] | None = None) -> None:
