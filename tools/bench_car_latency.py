@@ -1,11 +1,18 @@
 """Where the latency of the car-facing stack goes, hop by hop (issue 14's "95 % within 5 ms" target).
 
 Starts the five estimator and controller executables bare (as ``ros2 run`` does, the car's defaults), or the
-composed ``edtsc_stack`` (``--stack``), plays a car as tests/car/test_tried_as_a_car.py does (IMU at 200 Hz with
-the sensor-data QoS, the other sensors stamped independently with +-2 ms of jitter) and records, per IMU sample,
-the wall-clock arrival at this process of every chain output stamped with that sample: the two estimates, the two
-controls and the command. Prints per topic the median and 95th percentile of (arrival - IMU publish) [ms], the
-share of samples answered at all and within 5 ms, and the ratio of the command's median to the first hop's.
+composed ``edtsc_stack`` (``--stack``), and plays a car as tests/car/test_tried_as_a_car.py does: an IMU at 200 Hz
+with the sensor-data QoS, stamped with the wall clock at its publish, the other sensors stamped independently
+with +-2 ms of jitter. Prints per chain output (the two estimates, the two controls, the command) the share of
+the IMU samples answered at all and within 5 ms, the median and 95th percentile of (arrival - IMU stamp) [ms],
+and each stack process's CPU per 5 ms step over the measured window.
+
+Three roles, three processes, so that none of them delays another's timing: the stack; the car (``--play``, this
+file re-run as a child: it only publishes, paced by the monotonic clock); and this process, which only records,
+on rclpy's EventsExecutor, the wall-clock arrival of every chain output. Latency is taken on one host's wall clock
+(the IMU stamp is ``time.time_ns()`` at the IMU publish). A first version recorded in the car's own process,
+whose one-callback-per-``spin_once`` loop between its publishes fell behind: it read a backlog of its own as the
+stack's latency (68 ms command median on a quiet host, docs/measurements.md).
 
 A measurement, not a test (wall clock; the figures go in docs/measurements.md):
 
@@ -15,10 +22,12 @@ A measurement, not a test (wall clock; the figures go in docs/measurements.md):
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import random
 import statistics
 import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -29,112 +38,149 @@ from rclpy.qos import QoSProfile, qos_profile_sensor_data
 
 from edtsc_bringup.api.graph import executable_path
 from edtsc_common import signals, topics
+from edtsc_common.bench_reference import python_reference_ns_per_op
 from edtsc_common.cdr import FastDeserializer, FastSerializer
 from edtsc_common.node_specs import core_nodes
 from edtsc_common.topics import message_class
 
-RATE = 200.0
+RATE = 200.0  # [Hz] the IMU and the control rate
+WARM_UP = 1.0  # [s] of the played car not counted: discovery and first-step effects
+SETTLE = 2.0  # [s] between the stack's endpoints matching and the first IMU sample
+JITTER_NS = 2_000_000  # [ns] the other sensors' stamps, independently, uniform in +-this
 CHAIN = (topics.LATERAL, topics.TRACTION, topics.YAW, topics.SLIP, topics.VOLTAGE)
+SENSORS = (topics.IMU, topics.WHEELS, topics.MOTOR_FEEDBACK, topics.DRIVER)
 
 
-class Car(Node):
-    def __init__(self) -> None:
-        super().__init__("car_latency_bench")
-        reliable = QoSProfile(depth=10)
-        self.pubs = {t.name: self.create_publisher(message_class(t.msgtype), t.name,
-                                                   qos_profile_sensor_data if t is topics.IMU else reliable)
-                     for t in (topics.IMU, topics.WHEELS, topics.MOTOR_FEEDBACK, topics.DRIVER)}
-        self.pack = {name: FastSerializer(topics.BY_NAME[name]).serialize for name in self.pubs}
-        self.arrivals: dict[str, dict[int, int]] = {t.name: {} for t in CHAIN}
-        for topic in CHAIN:
-            read = FastDeserializer(topic).deserialize
-            self.create_subscription(message_class(topic.msgtype), topic.name, self._recorder(topic.name, read),
-                                     reliable, raw=True)
-
-    def _recorder(self, name, read):
-        def record(raw: bytes) -> None:
-            now = time.monotonic_ns()
-            stamp, _ = read(raw)
-            self.arrivals[name].setdefault(stamp, now)
-        return record
-
-    def publish(self, t: float, stamp: int, rng: random.Random) -> int:
-        w, gamma = 10.0 / 0.23, (0.32 if t > 2.0 else 0.0)
-        send = time.monotonic_ns()
-        self.pubs[topics.IMU.name].publish(self.pack[topics.IMU.name](stamp, signals.ImuReading(gamma, 0.0, 10 * gamma)))
-        for name, value in ((topics.WHEELS.name, signals.WheelSpeeds(w, w, w, w)),
-                            (topics.MOTOR_FEEDBACK.name, signals.MotorFeedback(5.0, 5.0, w / 0.25, w / 0.25)),
-                            (topics.DRIVER.name, signals.DriverInput(0.05 if t > 2.0 else 0.0, 0.05, 0.4 * w / 0.25))):
-            self.pubs[name].publish(self.pack[name](stamp + rng.randint(-2_000_000, 2_000_000), value))
-        return send
+def car_sample(t: float) -> dict[str, object]:
+    """The car's sensors at ``t`` [s]: 10 m/s straight, from 2 s a left turn at 0.32 rad/s."""
+    w, gamma = 10.0 / 0.23, (0.32 if t > 2.0 else 0.0)
+    return {topics.IMU.name: signals.ImuReading(gamma, 0.0, 10 * gamma),
+            topics.WHEELS.name: signals.WheelSpeeds(w, w, w, w),
+            topics.MOTOR_FEEDBACK.name: signals.MotorFeedback(5.0, 5.0, w / 0.25, w / 0.25),
+            topics.DRIVER.name: signals.DriverInput(0.05 if t > 2.0 else 0.0, 0.05, 0.4 * w / 0.25)}
 
 
-def _start(stack: bool, env: dict, logs: Path) -> list[subprocess.Popen]:
+def play(seconds: float, readers: int, stamps_file: Path) -> None:
+    """The car: publish ``seconds`` of sensors at RATE once the stack is up; write the IMU stamps [ns] as JSON."""
+    rclpy.init()
+    node = Node("car_player")
+    reliable = QoSProfile(depth=10)
+    pubs = {t.name: node.create_publisher(message_class(t.msgtype), t.name,
+                                          qos_profile_sensor_data if t is topics.IMU else reliable) for t in SENSORS}
+    pack = {t.name: FastSerializer(t).serialize for t in SENSORS}
+    deadline = time.monotonic() + 120
+    while node.count_subscribers(topics.IMU.name) < readers or node.count_publishers(topics.VOLTAGE.name) < 1:
+        if time.monotonic() > deadline:
+            raise SystemExit("car player: the stack did not come up in 120 s")
+        time.sleep(0.05)
+    time.sleep(SETTLE)
+    rng, period, stamps = random.Random(7), 1.0 / RATE, []
+    started = time.monotonic()
+    for k in range(round(seconds * RATE)):
+        while (wait := started + k * period - time.monotonic()) > 0:
+            time.sleep(wait)
+        sample, stamp = car_sample(k * period), time.time_ns()
+        pubs[topics.IMU.name].publish(pack[topics.IMU.name](stamp, sample[topics.IMU.name]))
+        for name in (topics.WHEELS.name, topics.MOTOR_FEEDBACK.name, topics.DRIVER.name):
+            pubs[name].publish(pack[name](stamp + rng.randint(-JITTER_NS, JITTER_NS), sample[name]))
+        stamps.append(stamp)
+    time.sleep(0.5)  # the last answers
+    stamps_file.write_text(json.dumps(stamps))
+    node.destroy_node()
+    rclpy.shutdown()
+
+
+def _cpu_seconds(pid: int) -> float:
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")  # utime + stime
+
+
+def _start_stack(stack: bool, logs: Path) -> list[tuple[str, subprocess.Popen]]:
     specs = [("edtsc_bringup", "edtsc_stack")] if stack else [(s.package, s.executable) for s in core_nodes()]
     out = []
     for package, executable in specs:
         with open(logs / f"{executable}.log", "wb") as log:
-            out.append(subprocess.Popen([str(executable_path(package, executable))], env=env, stdout=log,
-                                        stderr=subprocess.STDOUT))
+            out.append((executable, subprocess.Popen([str(executable_path(package, executable))], stdout=log,
+                                                     stderr=subprocess.STDOUT)))
     return out
+
+
+def record(seconds: float, stack: bool) -> tuple[dict[str, dict[int, int]], list[int], dict[str, float]]:
+    """Run the stack and the car; (arrival wall ns by stamp per chain topic, IMU stamps, CPU s per stack
+    process over the counted window)."""
+    from rclpy.experimental import EventsExecutor
+
+    logs = Path(tempfile.mkdtemp(prefix="car-latency-"))
+    processes = _start_stack(stack, logs)
+    rclpy.init()
+    node, executor = Node("car_latency_recorder"), EventsExecutor()
+    executor.add_node(node)
+    arrivals: dict[str, dict[int, int]] = {t.name: {} for t in CHAIN}
+    for topic in CHAIN:
+        node.create_subscription(message_class(topic.msgtype), topic.name,
+                                 _recorder(arrivals[topic.name], FastDeserializer(topic).deserialize),
+                                 QoSProfile(depth=100), raw=True)
+    stamps_file = logs / "imu_stamps.json"
+    player = subprocess.Popen([sys.executable, __file__, "--play", "--seconds", str(seconds),
+                               "--readers", "1" if stack else "2", "--stamps", str(stamps_file)])
+    cpu_start: dict[str, float] = {}
+    try:
+        while player.poll() is None:
+            executor.spin_once(timeout_sec=0.05)
+            if not cpu_start and arrivals[topics.VOLTAGE.name]:
+                time.sleep(WARM_UP)  # not spun: the readers' queues (depth 100) hold this second's answers
+                cpu_start = {name: _cpu_seconds(proc.pid) for name, proc in processes}
+        cpu = {name: _cpu_seconds(proc.pid) - cpu_start.get(name, 0.0) for name, proc in processes}
+    finally:
+        node.destroy_node()
+        rclpy.shutdown()
+        for _, proc in processes:
+            proc.terminate()
+        for _, proc in processes:
+            proc.wait(timeout=20)
+    if player.returncode != 0 or not stamps_file.exists():
+        raise SystemExit(f"the car player failed; logs in {logs}")
+    return arrivals, json.loads(stamps_file.read_text()), cpu
+
+
+def _recorder(arrivals: dict[int, int], read):
+    def on_message(raw: bytes) -> None:
+        now = time.time_ns()
+        stamp, _ = read(raw)
+        arrivals.setdefault(stamp, now)
+    return on_message
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--stack", action="store_true", help="the composed edtsc_stack instead of five processes")
-    parser.add_argument("--seconds", type=float, default=8.0)
+    parser.add_argument("--seconds", type=float, default=8.0, help="seconds of the car played (the first not counted)")
+    parser.add_argument("--play", action="store_true", help=argparse.SUPPRESS)  # the child: the car
+    parser.add_argument("--readers", type=int, default=2, help=argparse.SUPPRESS)
+    parser.add_argument("--stamps", type=Path, help=argparse.SUPPRESS)
     args = parser.parse_args()
-    domain = 30 + os.getpid() % 30
-    os.environ.update(ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
-    logs = Path(tempfile.mkdtemp(prefix="car-latency-"))
-    processes = _start(args.stack, dict(os.environ), logs)
-    rclpy.init()
-    car = Car()
-    try:
-        deadline = time.monotonic() + 120
-        readers = 1 if args.stack else 2  # the composed stack reads each sensor once (its bus bridge)
-        while (car.count_publishers(topics.VOLTAGE.name) < 1
-               or car.pubs[topics.IMU.name].get_subscription_count() < readers):
-            rclpy.spin_once(car, timeout_sec=0.1)
-            if time.monotonic() > deadline:
-                raise SystemExit(f"stack not up; logs in {logs}")
-        time.sleep(2.0)
-        rng, sent = random.Random(7), {}
-        period, started, first = 1.0 / RATE, time.monotonic(), time.time_ns()
-        for k in range(round(args.seconds * RATE)):
-            while time.monotonic() < started + k * period:
-                rclpy.spin_once(car, timeout_sec=max(0.0, started + k * period - time.monotonic()))
-            stamp = first + round(k * period * 1e9)
-            sent[stamp] = car.publish(k * period, stamp, rng)
-            rclpy.spin_once(car, timeout_sec=0.0)
-        end = time.monotonic() + 1.0
-        while time.monotonic() < end:
-            rclpy.spin_once(car, timeout_sec=0.05)
-    finally:
-        car.destroy_node()
-        rclpy.shutdown()
-        for proc in processes:
-            proc.terminate()
-        for proc in processes:
-            proc.wait(timeout=20)
-    skip = round(1.0 * RATE)  # the first second: discovery and first-step effects
-    stamps = sorted(sent)[skip:]
-    medians = {}
-    print(f"{'stack' if args.stack else 'five processes'}: {len(stamps)} IMU samples, load {os.getloadavg()[0]:.1f}")
+    if args.play:
+        play(args.seconds, args.readers, args.stamps)
+        return
+    os.environ.update(ROS_DOMAIN_ID=str(30 + os.getpid() % 30), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    reference = python_reference_ns_per_op()
+    arrivals, imu_stamps, cpu = record(args.seconds, args.stack)
+    counted = imu_stamps[round(WARM_UP * RATE):]
+    steps = len(counted)
+    print(f"{'edtsc_stack' if args.stack else 'five processes'}: {steps} IMU samples counted, "
+          f"load {os.getloadavg()[0]:.1f}, python_reference_ns_per_op {reference:.0f}")
     print(f"{'topic':24s} {'answered':>9s} {'<=5 ms':>7s} {'median ms':>10s} {'p95 ms':>8s}")
     for topic in CHAIN:
-        lat = [(car.arrivals[topic.name][s] - sent[s]) * 1e-6 for s in stamps if s in car.arrivals[topic.name]]
-        if not lat:
+        latency = sorted((arrivals[topic.name][s] - s) * 1e-6 for s in counted if s in arrivals[topic.name])
+        if not latency:
             print(f"{topic.name:24s} none")
             continue
-        lat.sort()
-        medians[topic.name] = statistics.median(lat)
-        within = sum(x <= 5.0 for x in lat) / len(stamps)
-        print(f"{topic.name:24s} {len(lat) / len(stamps):9.1%} {within:7.1%} {medians[topic.name]:10.2f} "
-              f"{lat[int(0.95 * (len(lat) - 1))]:8.2f}")
-    first_hop = min(medians.get(topics.LATERAL.name, 0), medians.get(topics.TRACTION.name, 0)) or None
-    if first_hop and topics.VOLTAGE.name in medians:
-        print(f"command median / first estimate median: {medians[topics.VOLTAGE.name] / first_hop:.2f}")
+        within = sum(x <= 5.0 for x in latency) / steps
+        print(f"{topic.name:24s} {len(latency) / steps:9.1%} {within:7.1%} {statistics.median(latency):10.2f} "
+              f"{latency[int(0.95 * (len(latency) - 1))]:8.2f}")
+    per_step = {name: seconds * 1e3 / steps for name, seconds in cpu.items()}
+    print("CPU per 5 ms step [ms]: " + ", ".join(f"{name} {ms:.2f}" for name, ms in per_step.items())
+          + f"; all {sum(per_step.values()):.2f}")
 
 
 if __name__ == "__main__":
