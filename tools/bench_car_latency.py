@@ -95,23 +95,25 @@ def _cpu_seconds(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")  # utime + stime
 
 
-def _start_stack(stack: bool, logs: Path) -> list[tuple[str, subprocess.Popen]]:
+def _start_stack(stack: bool, logs: Path, fifo: int | None) -> list[tuple[str, subprocess.Popen]]:
     specs = [("edtsc_bringup", "edtsc_stack")] if stack else [(s.package, s.executable) for s in core_nodes()]
+    prefix = ["chrt", "--fifo", str(fifo)] if fifo else []
     out = []
     for package, executable in specs:
         with open(logs / f"{executable}.log", "wb") as log:
-            out.append((executable, subprocess.Popen([str(executable_path(package, executable))], stdout=log,
+            out.append((executable, subprocess.Popen([*prefix, str(executable_path(package, executable))], stdout=log,
                                                      stderr=subprocess.STDOUT)))
     return out
 
 
-def record(seconds: float, stack: bool) -> tuple[dict[str, dict[int, int]], list[int], dict[str, float]]:
+def record(seconds: float, stack: bool,
+           fifo: int | None) -> tuple[dict[str, dict[int, int]], list[int], dict[str, float]]:
     """Run the stack and the car; (arrival wall ns by stamp per chain topic, IMU stamps, CPU s per stack
     process over the counted window)."""
     from rclpy.experimental import EventsExecutor
 
     logs = Path(tempfile.mkdtemp(prefix="car-latency-"))
-    processes = _start_stack(stack, logs)
+    processes = _start_stack(stack, logs, fifo)
     rclpy.init()
     node, executor = Node("car_latency_recorder"), EventsExecutor()
     executor.add_node(node)
@@ -155,6 +157,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--stack", action="store_true", help="the composed edtsc_stack instead of five processes")
     parser.add_argument("--seconds", type=float, default=8.0, help="seconds of the car played (the first not counted)")
+    parser.add_argument("--fifo", type=int, metavar="PRIORITY",
+                        help="run the stack's processes SCHED_FIFO at this priority (chrt; root or CAP_SYS_NICE)")
     parser.add_argument("--play", action="store_true", help=argparse.SUPPRESS)  # the child: the car
     parser.add_argument("--readers", type=int, default=2, help=argparse.SUPPRESS)
     parser.add_argument("--stamps", type=Path, help=argparse.SUPPRESS)
@@ -164,10 +168,11 @@ def main() -> None:
         return
     os.environ.update(ROS_DOMAIN_ID=str(30 + os.getpid() % 30), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
     reference = python_reference_ns_per_op()
-    arrivals, imu_stamps, cpu = record(args.seconds, args.stack)
+    arrivals, imu_stamps, cpu = record(args.seconds, args.stack, args.fifo)
     counted = imu_stamps[round(WARM_UP * RATE):]
     steps = len(counted)
-    print(f"{'edtsc_stack' if args.stack else 'five processes'}: {steps} IMU samples counted, "
+    print(f"{'edtsc_stack' if args.stack else 'five processes'}"
+          f"{f' (SCHED_FIFO {args.fifo})' if args.fifo else ''}: {steps} IMU samples counted, "
           f"load {os.getloadavg()[0]:.1f}, python_reference_ns_per_op {reference:.0f}")
     print(f"{'topic':24s} {'answered':>9s} {'<=5 ms':>7s} {'median ms':>10s} {'p95 ms':>8s}")
     for topic in CHAIN:
