@@ -109,3 +109,26 @@ def test_ctrl_c_stops_every_process_and_leaves_a_readable_bag(tmp_path: Path) ->
             break
         time.sleep(0.2)
     assert _no_node_processes_left()
+
+
+def test_a_realtime_run_at_a_fifo_priority_runs_its_plant_on_fifo_and_records_every_step(tmp_path: Path) -> None:
+    # --rt-priority: the control path SCHED_FIFO (edtsc_bringup.api.graph, FIFO_EXECUTABLES). Without the privilege
+    # the launcher refuses with a GraphError naming it, before anything runs; with it, the composed run completes
+    # and the plant's last status carries the latency figures of a realtime run
+    from edtsc_common.errors import GraphError
+
+    steps = 400
+    config = run_config(scenario="dlc100", mode="fis", clock="realtime", duration=steps * 0.005)
+    try:
+        result = run_graph(config, out=tmp_path / "fifo", compose="stack", realtime_priority=20)
+    except GraphError as exc:
+        assert "SCHED_FIFO refused" in str(exc), exc
+        return
+    assert result.complete and result.steps == steps
+    messages = read_messages(result.bag, [topics.STEP_TIMING.name, topics.DIAGNOSTICS.name])
+    assert len(messages[topics.STEP_TIMING.name]) == steps
+    plant = [s for _, d in messages[topics.DIAGNOSTICS.name] for s in d.status if s.name == "plant"]
+    values = {v.key: v.value for v in plant[-1].values}
+    assert int(values["command_latency_samples"]) > steps // 2
+    p50, p99 = float(values["command_latency_p50_ms"]), float(values["command_latency_p99_ms"])
+    assert 0.0 < p50 <= p99  # how small is the host's speed (tools/bench_realtime.py), not behaviour

@@ -76,6 +76,9 @@ def _add_sim_command(sub) -> None:
     sim.add_argument("--engine", choices=("ros", "inprocess"), default="ros")
     sim.add_argument("--compose", choices=("none", "stack"), default="none",
                      help="stack: the five estimator and controller nodes in one process (edtsc_stack)")
+    sim.add_argument("--rt-priority", dest="realtime_priority", type=int, default=0, metavar="P",
+                     help="realtime ROS runs: the plant and the core nodes SCHED_FIFO at priority P (1-99; root "
+                          "or CAP_SYS_NICE), as a car runs its control loop; default 0: ordinary scheduling")
     sim.add_argument("--seed", type=int, default=None)
     sim.add_argument("--duration", type=float, default=None, help="sim time [s]; default: the scenario's")
     sim.add_argument("--out", type=Path, required=True, help="bag directory to create")

@@ -35,6 +35,7 @@ from edtsc_common import topics
 from edtsc_common.cdr import CLOCK_STRUCT, ENCAPSULATION, FastDeserializer, FastSerializer
 from edtsc_common.command_token import CommandTokenCheck, run_token
 from edtsc_common.errors import ParameterError
+from edtsc_common.latency import LatencyHistogram
 from edtsc_common.qos import profile_of, subscription_qos
 from edtsc_common.ros_node import (
     DIAGNOSTIC_PERIOD_STEPS,
@@ -108,6 +109,7 @@ class PlantNode(StepNode):
         self._background = BackgroundPublisher()  # the recorder-only topics: clock, ground truth, step timing
         self._latest: tuple[MotorVoltage, int, float] | None = None  # realtime: (command, its step, arrival)
         self._missed = 0
+        self._latency = LatencyHistogram()  # realtime: command arrival - its sensors' publish (status_values)
         self._running = False
         self._match_timer = None  # realtime start: polls until the readers have matched (_start)
         self._match_deadline = 0.0
@@ -241,7 +243,10 @@ class PlantNode(StepNode):
             self._report_foreign_commands()
             return
         if self._run.clock == "realtime":
-            self._latest = (command, stamp // step_stamp_ns(1), time.monotonic())
+            arrival = time.monotonic()
+            if self._running and stamp == step_stamp_ns(self._sim.step_index):  # answers the sensors just sent
+                self._latency.add(arrival - self._published_at)
+            self._latest = (command, stamp // step_stamp_ns(1), arrival)
             return
         if not self._running or stamp != step_stamp_ns(self._sim.step_index):
             return  # not the command of the step being waited for (a late duplicate)
@@ -319,6 +324,10 @@ class PlantNode(StepNode):
                       rejected_commands=str(self._sim.rejected_commands), clock=self._run.clock,
                       foreign_commands=str(self._token_check.rejected),
                       recorder_holds=str(self._recorder_holds), recorder_hold_time=f"{self._held_seconds:.3f}")
+        if self._run.clock == "realtime":  # sensors out -> answering command in, wall clock [ms]
+            values.update(command_latency_p50_ms=f"{1e3 * self._latency.percentile(50):.1f}",
+                          command_latency_p99_ms=f"{1e3 * self._latency.percentile(99):.1f}",
+                          command_latency_samples=str(self._latency.count))
         return values
 
 

@@ -213,16 +213,21 @@ def run_graph(
     end_timeout: float = 30.0,
     compose: str = "none",
     faults: Sequence[FaultSpec] = (),
+    realtime_priority: int = 0,
 ) -> RunResult:
     """Run the graph; ``compose`` ``stack`` starts the five core nodes as one ``edtsc_stack`` process; ``faults``:
-    parsed ``--fault`` specs through the fault relay (module docstring; not with ``stack``)."""
+    parsed ``--fault`` specs through the fault relay (module docstring; not with ``stack``); ``realtime_priority``
+    > 0: a realtime run's control path SCHED_FIFO at that priority (FIFO_EXECUTABLES)."""
     if compose not in COMPOSITIONS:
         raise GraphError(f"compose must be one of {', '.join(COMPOSITIONS)}, got {compose!r}")
     if faults and compose != "none":
         raise GraphError("--fault: the fault relay runs with the seven-process graph only (--compose none)")
+    if realtime_priority and config["run.clock"].value != "realtime":
+        raise GraphError("--rt-priority: realtime runs only (lockstep is deterministic whatever the scheduling)")
     with reserved_domain_id() as domain_id:
         return _run_graph(config, domain_id=domain_id, out=out, progress=progress, match_timeout=match_timeout,
-                          end_timeout=end_timeout, compose=compose, faults=tuple(faults))
+                          end_timeout=end_timeout, compose=compose, faults=tuple(faults),
+                          realtime_priority=realtime_priority)
 
 
 def graph_processes(compose: str = "none") -> list[tuple[str, Path]]:
@@ -282,8 +287,8 @@ def _node_arguments(executable: str, config: Config, *, workdir: Path, out: Path
 
 
 def _run_graph(config: Config, *, domain_id: int, out: Path, progress: Callable[[float, float], None] | None,
-               match_timeout: float, end_timeout: float, compose: str, faults: tuple[FaultSpec, ...] = ()
-               ) -> RunResult:
+               match_timeout: float, end_timeout: float, compose: str, faults: tuple[FaultSpec, ...] = (),
+               realtime_priority: int = 0) -> RunResult:
     env = isolated_environment(domain_id)
     out = Path(out)
     if out.exists():
@@ -316,10 +321,14 @@ def _run_graph(config: Config, *, domain_id: int, out: Path, progress: Callable[
                 args += ["--params-file", str(params_file)]
             args += _node_arguments(executable, config, workdir=workdir, out=out, plan=plan, faults=faults)
             logs[executable] = workdir / f"{executable}.log"
+            setup = _child_setup(executable, batch=lockstep, fifo_priority=realtime_priority)
             with open(logs[executable], "wb") as log:
-                processes[executable] = subprocess.Popen(args, env=env, stdout=log, stderr=subprocess.STDOUT,
-                                                         start_new_session=True,
-                                                         preexec_fn=_child_setup(executable, batch=lockstep))
+                try:
+                    processes[executable] = subprocess.Popen(args, env=env, stdout=log, stderr=subprocess.STDOUT,
+                                                             start_new_session=True, preexec_fn=setup)
+                except subprocess.SubprocessError as exc:  # the child's setup raised: SCHED_FIFO refused
+                    raise GraphError(f"--rt-priority {realtime_priority}: SCHED_FIFO refused for {executable} "
+                                     f"(needs root, CAP_SYS_NICE or an rtprio limit >= it): {exc}") from exc
         steps, run_wall = _supervise(processes, logs, domain_id=domain_id, progress=progress,
                                      match_timeout=match_timeout, end_timeout=end_timeout, expected=expected,
                                      killer=killer)
@@ -571,6 +580,17 @@ def _wait_for_end(launcher: _LauncherNode, processes, logs, *, progress, end_tim
 # against nice 19 and SCHED_IDLE: docs/measurements.md).
 RECORDER_NICENESS = 10
 
+# A realtime run with ``realtime_priority`` P > 0 (``edtsc sim --rt-priority P``) runs its control path (the plant,
+# the core nodes or the stack, the fault relay) SCHED_FIFO at priority P, as a car's control computer runs its
+# control loop: a timer or message wake-up then preempts every ordinary process at once instead of waiting for the
+# running one's time slice. On this 2-core host shared with other work that took a composed realtime run from
+# 40 % missed deadlines to 0.1 % (docs/measurements.md). The recorder, off the path, runs SCHED_FIFO one priority
+# below (P - 1, at least 1): the path preempts it, ordinary load does not (at nice 10 under SCHED_OTHER it lost the
+# last 125 steps of every topic at load 8, the plant's acknowledgement wait ran out first). Needs root,
+# CAP_SYS_NICE or an RLIMIT_RTPRIO of at least P: refused otherwise (GraphError naming it).
+FIFO_EXECUTABLES = frozenset({*(spec.executable for spec in NODES if spec.executable != "recorder_node"),
+                              STACK_EXECUTABLE, RELAY_EXECUTABLE})
+
 
 # Lockstep also splits the launcher's CPUs in two: the critical path (plant, lateral estimator, yaw controller,
 # integrator: sequential by nature) on the first half, the nodes working beside it (torque observer, slip
@@ -593,12 +613,17 @@ def _cpu_set(executable: str) -> set[int] | None:
     return set(available[:half] if critical else available[half:])
 
 
-def _child_setup(executable: str, *, batch: bool) -> Callable[[], None]:
+def _child_setup(executable: str, *, batch: bool, fifo_priority: int = 0) -> Callable[[], None]:
     """What a node's child process does between fork and exec."""
     cpus = _cpu_set(executable)
+    fifo = 0
+    if fifo_priority > 0:
+        fifo = fifo_priority if executable in FIFO_EXECUTABLES else max(1, fifo_priority - 1)
 
     def setup() -> None:
         _die_with_parent()
+        if fifo:  # asked for explicitly: a refusal raises, and Popen reports it in the parent
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(fifo))
         # scheduling is a speed hint only: a container or OS that refuses one runs the node without it
         with contextlib.suppress(AttributeError, OSError):
             if batch:

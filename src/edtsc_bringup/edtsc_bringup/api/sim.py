@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -40,9 +41,9 @@ def progress_printer(label: str):
 
 
 def execute(config: Config, *, engine: str, out: Path, label: str | None = None, quiet: bool = False,
-            compose: str = "none", faults: tuple = ()):
+            compose: str = "none", faults: tuple = (), realtime_priority: int = 0):
     """One run; ``compose``: ``none`` (seven processes) or ``stack`` (the five core nodes in one, ROS engine);
-    ``faults``: parsed ``--fault`` specs (edtsc_common.faults)."""
+    ``faults``: parsed ``--fault`` specs (edtsc_common.faults); ``realtime_priority``: run_graph's."""
     if out.exists():
         raise ParameterError(f"--out {out}: already exists")
     check_faults(faults, engine, compose=compose, clock=config["run.clock"].value,
@@ -58,7 +59,8 @@ def execute(config: Config, *, engine: str, out: Path, label: str | None = None,
                                  "graph's plant does not subscribe to /control/yaw")
         from edtsc_bringup.api.graph import run_graph
 
-        result = run_graph(config, out=out, progress=show, compose=compose, faults=faults)
+        result = run_graph(config, out=out, progress=show, compose=compose, faults=faults,
+                           realtime_priority=realtime_priority)
     if not quiet:
         print(file=sys.stderr)
     return result
@@ -66,7 +68,8 @@ def execute(config: Config, *, engine: str, out: Path, label: str | None = None,
 
 def sim_command(*, out: Path, scenario: str | None = None, mode: str | None = None, clock: str | None = None,
                 engine: str = "ros", compose: str = "none", seed: int | None = None, duration: float | None = None,
-                params_files: Sequence[Path] = (), overrides: Sequence[str] = (), faults: Sequence[str] = ()) -> int:
+                params_files: Sequence[Path] = (), overrides: Sequence[str] = (), faults: Sequence[str] = (),
+                realtime_priority: int = 0) -> int:
     """The ``edtsc sim`` shell (see cli.py): one closed-loop run to the bag ``out``; exit 0 if it completed.
     ``faults``: ``--fault`` specs (edtsc_common.faults), parsed before anything runs."""
     parsed = tuple(parse_fault(spec) for spec in faults)
@@ -74,10 +77,24 @@ def sim_command(*, out: Path, scenario: str | None = None, mode: str | None = No
                         params_files=params_files, overrides=overrides)
     if compose != "none" and engine != "ros":
         raise ParameterError(f"--compose {compose}: needs --engine ros (the in-process engine has no processes)")
-    result = execute(config, engine=engine, out=out, compose=compose, faults=parsed)
+    check_realtime_priority(realtime_priority, engine=engine, clock=config["run.clock"].value)
+    result = execute(config, engine=engine, out=out, compose=compose, faults=parsed,
+                     realtime_priority=realtime_priority)
     print(f"bag: {result.bag}  steps: {result.steps}  sim time: {result.sim_time:.2f} s  "
           f"real-time factor: {result.realtime_factor:.1f}x  complete: {str(result.complete).lower()}")
     return 0 if result.complete else 1
+
+
+def check_realtime_priority(priority: int, *, engine: str, clock: str) -> None:
+    """``--rt-priority``: 0 (off), or 1..sched_get_priority_max(SCHED_FIFO) on a realtime ROS run; else exit 2."""
+    if priority == 0:
+        return
+    top = os.sched_get_priority_max(os.SCHED_FIFO) if hasattr(os, "SCHED_FIFO") else 0
+    if not 1 <= priority <= top:
+        raise ParameterError(f"--rt-priority {priority}: must be 0 (off) or 1..{top} (SCHED_FIFO)")
+    if engine != "ros" or clock != "realtime":
+        raise ParameterError(f"--rt-priority {priority}: needs --engine ros --clock realtime (lockstep and the "
+                             "in-process engine do not depend on scheduling)")
 
 
 # wire faults both engines apply (the ROS engine through its fault relay, edtsc_bringup.fault_relay_node); both a
