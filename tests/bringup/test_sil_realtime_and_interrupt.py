@@ -9,8 +9,10 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 
+from edtsc_bringup.api.bench_realtime import realtime_figures
 from edtsc_bringup.api.graph import executable_path, run_graph
 from edtsc_bringup.api.sim import run_config
 from edtsc_bringup.bagio import custom_data, read_messages
@@ -70,6 +72,15 @@ def test_realtime_run_holds_200_hz_and_records_every_step(tmp_path: Path) -> Non
     assert plant and {v.key for v in plant[-1][1].values} >= {"missed_deadlines", "clock"}
     # a status each second of sim time (missed deadlines as they happen), and the final one
     assert {stamp for stamp, _ in plant} >= {1_000_000_000, 2_000_000_000, 3_000_000_000, 4_000_000_000}
+    # edtsc bench realtime's reading of the bag is the bag's StepTiming counted here
+    figures = realtime_figures(result.bag)
+    missed = [m.deadline_missed for _, m in timing]
+    assert figures["steps"] == STEPS and missed[0]  # step 0 has no command yet: always a miss
+    assert figures["missed_pct"] == pytest.approx(100.0 * sum(missed) / STEPS)
+    assert figures["missed_after_1s_pct"] == pytest.approx(100.0 * sum(missed[200:]) / (STEPS - 200))
+    ages = [1e3 * m.command_age for _, m in timing if m.command_age >= 0.0]
+    assert figures["age_p99_ms"] == pytest.approx(float(np.percentile(ages, 99)))
+    assert 0.0 < figures["latency_p50_ms"] <= figures["latency_p99_ms"]
 
 
 def test_a_bad_parameter_stops_the_node_with_one_line_naming_the_key() -> None:

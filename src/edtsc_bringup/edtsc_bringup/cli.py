@@ -99,7 +99,11 @@ def _add_report_command(sub) -> None:
 
 def _add_bench_command(sub) -> None:
     bench = sub.add_parser("bench", help="print benchmark figures")
-    bench.add_argument("target", choices=("plant", "fis", "graph", "estimators"))
+    bench.add_argument("target", choices=("plant", "fis", "graph", "estimators", "realtime"))
+    bench.add_argument("--seconds", type=float, default=20.0,
+                       help="realtime: seconds of each realtime run (four runs; the issue's target: 60)")
+    bench.add_argument("--rt-priority", dest="realtime_priority", type=int, default=50, metavar="P",
+                       help="realtime: the SCHED_FIFO priority of the two FIFO shapes")
 
 
 def _add_replay_command(sub) -> None:

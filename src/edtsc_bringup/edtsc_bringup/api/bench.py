@@ -208,9 +208,13 @@ def bench_graph(*, duration: float = BENCH_DURATION) -> dict[str, float]:
     return figures
 
 
-def bench_command(*, target: str) -> int:
+def bench_command(*, target: str, seconds: float = 20.0, realtime_priority: int = 50) -> int:
     """The ``edtsc bench`` shell (see cli.py): print one target's figures and its same-run ratios."""
-    if target == "estimators":
+    if target == "realtime":
+        from edtsc_bringup.api.bench_realtime import bench_realtime
+
+        bench_realtime(seconds=seconds, priority=realtime_priority)
+    elif target == "estimators":
         from edtsc_estimators.bench import run_estimator_benchmark
 
         run_estimator_benchmark()
