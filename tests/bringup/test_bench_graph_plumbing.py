@@ -41,3 +41,19 @@ def test_sampler_counts_a_busy_childs_cpu_and_not_an_idle_ones() -> None:
     assert set(cpu) == {"-c"}
     # the busy child burns 0.6 s of CPU in total, of which at most ~0.3 s before the mark; the idle one ~0
     assert 0.25 < cpu["-c"] < 1.0  # (upper bound: its interpreter start-up may fall after the mark on a loaded host)
+
+
+def test_sampler_finds_a_child_started_after_the_mark_at_its_next_scan_of_proc() -> None:
+    # between two scans of all of /proc the sampler reads only the children it knows; a later child is found at
+    # the next scan (RESCAN_EVERY periods) and counts from 0, its interpreter start-up included
+    busy = "import time\nt = time.process_time()\nwhile time.process_time() - t < 0.5: pass\n"
+    with ChildCpuSampler(period=0.01) as sampler:
+        first = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(2.0)"])
+        time.sleep(0.1)
+        sampler.mark()
+        later = subprocess.Popen([sys.executable, "-S", "-c", busy])
+        later.wait()
+        time.sleep(ChildCpuSampler.RESCAN_EVERY * 0.01 * 3)  # a scan of /proc happens meanwhile
+        first.wait()
+    cpu = sampler.cpu_seconds()
+    assert cpu.get("-S", 0.0) > 0.4, cpu  # the later child, named by its first non-interpreter argument

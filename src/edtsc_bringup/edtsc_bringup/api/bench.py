@@ -39,23 +39,24 @@ BENCH_DURATION = 20.0  # [s] sim time
 _TICKS = os.sysconf("SC_CLK_TCK") if hasattr(os, "sysconf") else 100
 
 
-def _children_cpu(parent: int) -> dict[int, tuple[str, float]]:
-    """pid -> (program name, user + system CPU time [s]) of ``parent``'s live child processes (Linux /proc)."""
+def _children_cpu(parent: int, pids=None) -> dict[int, tuple[str, float]]:
+    """pid -> (program name, user + system CPU time [s]) of ``parent``'s live child processes (Linux /proc);
+    ``pids``: look only at these (a scan of every process costs ~60 us of CPU each, ~5 ms on this host)."""
     out: dict[int, tuple[str, float]] = {}
-    for entry in os.scandir("/proc"):
-        if not entry.name.isdigit():
-            continue
+    candidates = [str(pid) for pid in pids] if pids is not None else [
+        entry.name for entry in os.scandir("/proc") if entry.name.isdigit()]
+    for pid in candidates:
         try:
-            with open(f"/proc/{entry.name}/stat") as f:
+            with open(f"/proc/{pid}/stat") as f:
                 fields = f.read().rsplit(")", 1)[1].split()
             if int(fields[1]) != parent:  # fields after the name: state, ppid, ...
                 continue
-            with open(f"/proc/{entry.name}/cmdline", "rb") as f:
+            with open(f"/proc/{pid}/cmdline", "rb") as f:
                 argv = [a.decode(errors="replace") for a in f.read().split(b"\0") if a]
         except (OSError, IndexError, ValueError):
             continue  # exited meanwhile
         program = next((Path(a).name for a in argv if not Path(a).name.startswith("python")), "?")
-        out[int(entry.name)] = (program, (int(fields[11]) + int(fields[12])) / _TICKS)  # utime, stime
+        out[int(pid)] = (program, (int(fields[11]) + int(fields[12])) / _TICKS)  # utime, stime
     return out
 
 
@@ -91,15 +92,23 @@ class ChildCpuSampler(PeriodicSampler):
     a run of seconds). Linux only; elsewhere it reports nothing.
     """
 
+    RESCAN_EVERY = 20  # samples between two scans of all of /proc for new children (1 s at the default period)
+
     def __init__(self, period: float = 0.05) -> None:
         super().__init__(period)
         self._latest: dict[int, tuple[str, float]] = {}
         self._start: dict[int, float] | None = None
+        self._samples = 0
 
-    def sample(self) -> None:
+    def sample(self, *, rescan: bool = False) -> None:
+        """Read the children's CPU times: the known children every period, every process of /proc on every
+        RESCAN_EVERY-th call, at :meth:`mark` and while none is known (a scan of /proc cost ~5 ms of CPU here,
+        10 % of a core every 50 ms, which the measured graph's share of the cores paid; now ~1 %)."""
         if not os.path.isdir("/proc"):
             return
-        for pid, (name, cpu) in _children_cpu(os.getpid()).items():
+        self._samples += 1
+        rescan = rescan or self._samples % self.RESCAN_EVERY == 1 or not self._latest
+        for pid, (name, cpu) in _children_cpu(os.getpid(), None if rescan else self._latest).items():
             known = self._latest.get(pid)
             # an exited child not yet reaped (a zombie) has no command line any more: keep the name it had
             self._latest[pid] = (known[0] if known is not None and name == "?" else name, cpu)
@@ -107,7 +116,7 @@ class ChildCpuSampler(PeriodicSampler):
     def mark(self) -> None:
         """The start of the measured interval (the children's CPU so far is start-up, not run)."""
         if self._start is None:
-            self.sample()
+            self.sample(rescan=True)
             self._start = {pid: cpu for pid, (_, cpu) in self._latest.items()}
 
     def cpu_seconds(self) -> dict[str, float]:
