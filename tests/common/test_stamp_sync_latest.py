@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from edtsc_common.stamp_sync import StampSynchronizer
 
@@ -82,3 +84,14 @@ def test_dt_is_bounded_after_a_gap_and_an_older_sample_arriving_late_is_ignored(
 def test_the_trigger_must_be_an_input():
     with pytest.raises(ValueError, match="trigger"):
         StampSynchronizer(["wheels"], policy="latest", trigger="imu")
+
+
+@settings(max_examples=400, deadline=None)
+@given(st.lists(st.integers(0, 60), max_size=32), st.integers(-10, 70))
+def test_the_nearest_sample_is_mins_choice_newer_on_a_tie_first_received_of_equal_stamps(offsets, stamp):
+    from edtsc_common.stamp_sync import nearest_sample
+
+    stamps = sorted(offsets)  # ascending, duplicates allowed: what the history keeps
+    history = [(s, index) for index, s in enumerate(stamps)]  # the value tells samples of one stamp apart
+    expected = min(history, key=lambda s: (abs(s[0] - stamp), -s[0]), default=None)
+    assert nearest_sample(history, stamp) == expected

@@ -323,9 +323,16 @@ class CoreNode(LifecycleNodeMixin, StepNode):
 
 
 def _finite(value: Any) -> bool:
-    """Every float field of a contract dataclass finite (flags and counters are not checked)."""
-    return all(math.isfinite(getattr(value, name)) for name in getattr(value, "__slots__", ())
-               if isinstance(getattr(value, name), float))
+    """Every float field of a contract dataclass finite (flags and counters are not checked).
+
+    A plain loop over the slots, each read once: every message of every node passes here (the generator form
+    with two reads per field was ~5 % of the composed stack's lockstep CPU)."""
+    isfinite = math.isfinite
+    for name in getattr(value, "__slots__", ()):
+        x = getattr(value, name)
+        if isinstance(x, float) and not isfinite(x):
+            return False
+    return True
 
 
 def engage_descriptor(config) -> ParameterDescriptor:

@@ -52,7 +52,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
-__all__ = ["MAX_PENDING_STAMPS", "POLICIES", "PREVIOUS_STEP_PATIENCE", "StampSynchronizer", "Step"]
+__all__ = ["MAX_PENDING_STAMPS", "POLICIES", "PREVIOUS_STEP_PATIENCE", "StampSynchronizer", "Step", "nearest_sample"]
 
 MAX_PENDING_STAMPS = 200  # 1 s of steps; older incomplete stamps are dropped and counted
 # exact: complete steps queued behind a lost previous-step input before it is given up. 20 (0.1 s at 200 Hz), not
@@ -283,7 +283,7 @@ class StampSynchronizer:
         values: dict[str, Any] = {}
         stale = False
         for name in self.inputs:
-            nearest = min(self._history.get(name, ()), key=lambda s: (abs(s[0] - stamp), -s[0]), default=None)
+            nearest = nearest_sample(self._history.get(name, ()), stamp)
             if nearest is None or abs(stamp - nearest[0]) > self.max_age:
                 self.stale_steps[name] += 1
                 stale = True
@@ -293,9 +293,9 @@ class StampSynchronizer:
             self.dropped_steps += 1
             return None
         for name in self.previous_step_inputs:
-            before = [s for s in self._history.get(name, ()) if s[0] < stamp]
-            fresh = bool(before) and stamp - before[-1][0] <= self.max_age
-            values[name] = before[-1][1] if fresh else None
+            before = next((s for s in reversed(self._history.get(name, ())) if s[0] < stamp), None)
+            fresh = before is not None and stamp - before[0] <= self.max_age
+            values[name] = before[1] if fresh else None
             if name in self._history and not fresh:
                 self.stale_steps[name] += 1
         return values
@@ -306,3 +306,22 @@ class StampSynchronizer:
             self.dropped_steps += 1
         self.last_stamp = stamp
         return Step(stamp, values)
+
+
+def nearest_sample(history: Sequence[tuple[int, Any]], stamp: int) -> tuple[int, Any] | None:
+    """The (stamp, value) of ``history`` (stamps ascending, as ``_remember`` keeps them) nearest ``stamp``: of two
+    equally near, the newer; of samples with the same stamp, the first received; None for an empty history.
+
+    The same choice as ``min(history, key=lambda s: (abs(s[0] - stamp), -s[0]))`` (tested against it), found by
+    walking back from the newest sample until the distance grows: a step's stamp is near the newest samples, so
+    this reads a few of the 32 instead of all of them, on every step of every input."""
+    best = None
+    best_key = None
+    for sample in reversed(history):
+        key = (abs(sample[0] - stamp), -sample[0])
+        if best_key is not None and key[0] > best_key[0]:
+            break  # older samples only get farther: the stamps ascend
+        if best_key is None or key <= best_key:  # <=: of equal stamps, the earlier received wins, as min's first
+            best, best_key = sample, key
+    return best
+
