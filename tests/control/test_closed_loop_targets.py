@@ -118,17 +118,22 @@ def test_no_oscillation_above_3_hz_beyond_the_baselines(figures, case: str) -> N
 
 @pytest.mark.parametrize("case", ["dlc40", "dlc100"])
 def test_lane_change_yaw_rate_error_peak_reduction_of_at_least_60_percent(figures, case: str) -> None:
-    # met on the lane changes: dlc40 78.8 %, dlc100 74.7 % with the gains of the 2026-12-16 night re-tune
-    # (config/control.yaml); not on track, 44 %
+    # met on the lane changes: dlc40 76.6 %, dlc100 74.5 % with the gains of the 2026-12-17 re-tune
+    # (config/control.yaml, docs/CONTROL_DESIGN.md section 10); not on track, 54.5 %
     assert _reduction(figures, case, "yaw_peak") >= 60.0
 
 
 @pytest.mark.parametrize("case", ["track", "dlc40", "dlc100"])
 def test_yaw_rate_error_rms_reduction_of_at_least_70_percent(figures, case: str) -> None:
-    # issue 12 asks for 85 %, not met. The defaults reach 78.3 / 82.5 / 72.9 % (track, dlc40, dlc100: the gyro
-    # offset compensation, the feedforward's speed schedule and the re-tune, docs/CONTROL_DESIGN.md section 9);
-    # 67.7 / 74.2 / 64.5 % before them: a regression guard with a margin, not the issue's target
+    # issue 12 asks for 85 %, met on dlc40 only (next test). The defaults reach 74.6 / 86.3 / 77.9 % (track,
+    # dlc40, dlc100: docs/CONTROL_DESIGN.md section 10); 67.7 / 74.2 / 64.5 % before the gyro offset compensation,
+    # the feedforward's speed schedule and the re-tunes: a regression guard with a margin, not the issue's target
     assert _reduction(figures, case, "yaw_rms") >= 70.0
+
+
+def test_dlc40_yaw_rate_error_rms_reduction_of_at_least_85_percent(figures) -> None:
+    # the issue's target, met on dlc40 (86.3 % at seed 1, 85.8-86.9 % over seeds 1-10); not on track or dlc100
+    assert _reduction(figures, "dlc40", "yaw_rms") >= 85.0
 
 
 def test_track_segment_time_with_the_fis_is_at_most_the_time_without(figures) -> None:
