@@ -96,7 +96,7 @@ def _add_report_command(sub) -> None:
 
 def _add_bench_command(sub) -> None:
     bench = sub.add_parser("bench", help="print benchmark figures")
-    bench.add_argument("target", choices=("plant", "fis", "graph", "estimators"))
+    bench.add_argument("target", choices=("plant", "fis", "graph", "estimators", "inprocess"))
 
 
 def _add_replay_command(sub) -> None:

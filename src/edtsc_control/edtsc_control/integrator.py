@@ -107,6 +107,8 @@ mode, and 0 while the fallback chain is not at level NORMAL) and the gate's ``ga
 from __future__ import annotations
 
 import math
+from math import isfinite as _isfinite
+from operator import attrgetter
 
 from edtsc_common.run import MODES
 from edtsc_common.scalar import clamp
@@ -144,11 +146,16 @@ LEVEL1_INPUTS = ("yaw", "slip", "traction")  # unusable: the differential action
 LEVEL2_INPUTS = ("driver", "wheels")  # unusable: ramp to zero torque
 
 
+# per input, its INPUT_CHECKS fields as one C-level getter (every entry names at least two fields: a tuple)
+_CHECKED_FIELDS = {name: attrgetter(*fields) for name, fields in INPUT_CHECKS.items()}
+
+
 def _usable(name: str, value) -> bool:
     """Received, finite where it matters, and not flagged invalid (an estimator holding its last good estimate on
     a non-finite measurement says so: that estimate is stale, whatever its values)."""
+    # map/attrgetter instead of a generator expression: ~11 calls a step on the 5 ms path (docs/measurements.md)
     return (value is not None and getattr(value, "valid", True)
-            and all(math.isfinite(getattr(value, f)) for f in INPUT_CHECKS[name]))
+            and all(map(_isfinite, _CHECKED_FIELDS[name](value))))
 
 
 class VoltageIntegrator:
@@ -439,19 +446,21 @@ class VoltageIntegrator:
         if self.watchdog is None:
             timeout = self.fallback_params.input_timeout_ns
             self.watchdog = InputWatchdog(dict.fromkeys(self._watched, timeout), start_ns=now)
-        watchdog, held = self.watchdog, self._held
+        watchdog, held, watched = self.watchdog, self._held, self._watched
         non_finite = False
+        checked: dict[str, bool] = {}  # _usable of the values received this step (held now), computed once
         for name, value in inputs.items():
             if value is not None:
                 held[name] = value
-                if name in self._watched:
-                    finite = _usable(name, value)
+                if name in watched:
+                    finite = checked[name] = _usable(name, value)
                     watchdog.sample(name, now, finite=finite)
                     non_finite = non_finite or not finite
         if non_finite:
             self.rejected_inputs += 1
         stale = watchdog.stale(now)
-        return {name: name not in stale and _usable(name, held.get(name)) for name in inputs}
+        return {name: name not in stale and (checked[name] if name in checked else _usable(name, held.get(name)))
+                for name in inputs}
 
     def _neutral(self, wheels: WheelSpeeds | None) -> tuple[float, float]:
         """Zero torque V_0 [V]: K_b omega_m, omega_m = omega_wheel / G from the last finite rear wheel speeds,

@@ -1,4 +1,5 @@
-"""``edtsc bench plant|fis|graph|estimators``: benchmark figures, printed as ``name: value`` lines (never timed tests).
+"""``edtsc bench plant|fis|graph|estimators|inprocess``: benchmark figures, printed as ``name: value`` lines
+(never timed tests).
 
 Every benchmark prints a ratio against a reference measured in the same process run first, then the absolute
 figures and ``python_reference_ns_per_op`` (:mod:`edtsc_common.bench_reference`), so a figure means the same on
@@ -6,6 +7,8 @@ any machine. ``graph`` prints:
 
     inprocess_over_peer:     the in-process engine's real-time factor (closed loop, bag written) / CommonRoad's
                              multi-body model's (as ``edtsc bench plant``), the two in turns of 1 s
+    inprocess_nobag_over_peer: the same without the bag (``edtsc sweep --no-bag``'s runs); these two and the other
+                             in-process figures as ``edtsc bench inprocess`` (api/bench_inprocess.py) prints them
     lockstep_over_inprocess: lockstep graph's real-time factor / the in-process engine's (same cores, same bag)
     lockstep_over_dds_limit: lockstep graph's real-time factor / a bare rclpy chain's with the graph's critical
                              path, its messages and scheduling and no computation (api/bench_chain.py): the
@@ -30,12 +33,11 @@ import threading
 import time
 from pathlib import Path
 
+from edtsc_bringup.api.bench_inprocess import BENCH_DURATION
 from edtsc_common.bench_reference import python_reference_ns_per_op
 
 __all__ = ["ChildCpuSampler", "PeriodicSampler", "bench_command", "bench_graph"]
 
-BENCH_SCENARIO = "dlc100"
-BENCH_DURATION = 20.0  # [s] sim time
 _TICKS = os.sysconf("SC_CLK_TCK") if hasattr(os, "sysconf") else 100
 
 
@@ -138,48 +140,17 @@ def _timed_graph(config, *, out: Path, compose: str) -> tuple[object, dict[str, 
     return result, cpu
 
 
-def _inprocess_against_peer(config, *, out: Path) -> tuple[object, float]:
-    """The in-process run, and CommonRoad's multi-body model (edtsc_plant.bench.PeerRun) in turns with it.
-
-    After every 1 s of the engine's sim time the peer advances 1 s too (as ``edtsc bench plant`` interleaves
-    the plant with it), so both see the same share of a shared machine's load. Returns the in-process result
-    with the peer's time taken out of its wall time, and the peer's real-time factor.
-    """
-    from dataclasses import replace
-
-    from edtsc_bringup.api.engine import run_inprocess
-    from edtsc_plant.bench import CHUNK, PeerRun
-
-    peer = PeerRun(dt=0.005)
-    peer_wall = 0.0
-
-    def interleave(_sim_time: float, _wall: float) -> None:
-        nonlocal peer_wall
-        started = time.perf_counter()
-        peer.advance(CHUNK)
-        peer_wall += time.perf_counter() - started
-
-    result = run_inprocess(config, out=out, progress=interleave)
-    return replace(result, wall_time=result.wall_time - peer_wall), peer.k * peer.dt / peer_wall
-
-
 def bench_graph(*, duration: float = BENCH_DURATION) -> dict[str, float]:
     """The graph's figures (module docstring) for a ``duration`` s dlc100 run, every reference in this run."""
     from edtsc_bringup.api.bench_chain import run_dds_chain
-    from edtsc_bringup.api.sim import execute, run_config
+    from edtsc_bringup.api.bench_inprocess import bench_config, inprocess_figures, warm_up
 
-    # dlc100's own run ends 2 s after the exit lane (7.5 s): a longer run-out lets the car coast on for the
-    # benchmark's 20 s, so the figure covers the stated sim time and not the start-up-heavy first seconds only
-    config = run_config(scenario=BENCH_SCENARIO, mode="fis", clock="lockstep", duration=duration,
-                        overrides=["scenario.run_out=450.0", f"scenario.duration={duration}"])
+    config = bench_config(duration)
     workdir = Path(tempfile.mkdtemp(prefix="edtsc-bench-"))
     try:
-        # an untimed 2 s in-process run first, as a benchmark's warm-up round: numba's caches, the allocator's
-        # arenas and the page cache are then warm for the timed run (the graph's nodes warm up at start-up too;
-        # without it the in-process figure is 4-5 % lower)
-        warm_up = run_config(scenario=BENCH_SCENARIO, mode="fis", clock="lockstep", duration=2.0)
-        execute(warm_up, engine="inprocess", out=workdir / "warm-up", quiet=True)
-        inprocess, peer_factor = _inprocess_against_peer(config, out=workdir / "inprocess")
+        # an untimed 2 s in-process run first (bench_inprocess.warm_up; the graph's nodes warm up at start-up too)
+        warm_up(workdir)
+        inprocess = inprocess_figures(config, workdir=workdir)
         lockstep, cpu = _timed_graph(config, out=workdir / "lockstep", compose="none")
         composed, composed_cpu = _timed_graph(config, out=workdir / "composed", compose="stack")
         chain_steps = lockstep.steps
@@ -187,17 +158,18 @@ def bench_graph(*, duration: float = BENCH_DURATION) -> dict[str, float]:
     finally:
         shutil.rmtree(workdir, ignore_errors=True)
     dds_limit = chain_steps * 0.005 / chain_wall
+    inprocess_factor = inprocess["inprocess_realtime_factor"]
     figures = {
-        "inprocess_over_peer": inprocess.realtime_factor / peer_factor,
-        "lockstep_over_inprocess": lockstep.realtime_factor / inprocess.realtime_factor,
+        "inprocess_over_peer": inprocess.pop("inprocess_over_peer"),
+        "inprocess_nobag_over_peer": inprocess.pop("inprocess_nobag_over_peer"),
+        "lockstep_over_inprocess": lockstep.realtime_factor / inprocess_factor,
         "lockstep_over_dds_limit": lockstep.realtime_factor / dds_limit,
         "composed_over_lockstep": composed.realtime_factor / lockstep.realtime_factor,
         "composed_cpu_over_lockstep_cpu": composed_cpu["total"] / cpu["total"],
         "lockstep_realtime_factor": lockstep.realtime_factor,
         "composed_realtime_factor": composed.realtime_factor,
-        "inprocess_realtime_factor": inprocess.realtime_factor,
         "dds_limit_realtime_factor": dds_limit,
-        "peer_realtime_factor": peer_factor,
+        **inprocess,  # the in-process runs' other figures (api/bench_inprocess.py)
         **{f"cpu_ms_per_step_{name}": value for name, value in cpu.items()},
         **{f"composed_cpu_ms_per_step_{name}": value for name, value in composed_cpu.items()},
         "python_reference_ns_per_op": python_reference_ns_per_op(),
@@ -222,6 +194,10 @@ def bench_command(*, target: str) -> int:
         from edtsc_control.bench import run_fis_benchmark
 
         run_fis_benchmark()
+    elif target == "inprocess":
+        from edtsc_bringup.api.bench_inprocess import bench_inprocess
+
+        bench_inprocess()
     else:
         bench_graph()
     return 0

@@ -15,6 +15,7 @@ import gc
 import json
 import time
 from collections.abc import Callable, Iterator, Sequence
+from operator import itemgetter
 from pathlib import Path
 from typing import Any
 
@@ -80,7 +81,9 @@ def closed_loop_steps(loop: ClosedLoop, values, *, max_steps: int | None = None,
     check = loop.command_check
     ideal = plant.ideal_yaw_moment  # the design study's ideal actuator: N_z straight to the body (simulator.py)
     ideal_feedback = IdealMomentFeedback(plant.params) if ideal else None
-    chain = _chain(loop, values, ideal=ideal)
+    # per core: its same-step inputs fetched from ``current`` by one C-level getter (a tuple, in input order)
+    chain = tuple((step, _fetcher(inputs), previous_inputs, outputs)
+                  for step, inputs, previous_inputs, outputs in _chain(loop, values, ideal=ideal))
     imu_, wheels_, feedback_, driver_ = (t.name for t in PLANT_CHAIN_OUTPUTS)
     # the plant takes the volts, or with command.interface current the current set-points (its inverter's loop)
     truth_, voltage_, yaw_ = topics.GROUND_TRUTH.name, topics.command_topic(values).name, topics.YAW.name
@@ -91,8 +94,10 @@ def closed_loop_steps(loop: ClosedLoop, values, *, max_steps: int | None = None,
         current = {imu_: imu, wheels_: wheels, feedback_: feedback, driver_: plant.driver_input()}
         if ideal:
             current[_SEEN_FEEDBACK] = ideal_feedback.seen(feedback)
-        for step, inputs, previous_inputs, outputs in chain:
-            result = step(*[current[name] for name in inputs], *[previous.get(name) for name in previous_inputs])
+        for step, fetch, previous_inputs, outputs in chain:
+            # a core without previous-step inputs (four of five) takes its same-step inputs' tuple as it is
+            result = (step(*fetch(current), *[previous.get(name) for name in previous_inputs]) if previous_inputs
+                      else step(*fetch(current)))
             if len(outputs) == 1:
                 current[outputs[0]] = result
             else:
@@ -109,6 +114,14 @@ def closed_loop_steps(loop: ClosedLoop, values, *, max_steps: int | None = None,
         else:
             plant.step(command)
         previous = current
+
+
+def _fetcher(names: tuple[str, ...]) -> Callable[[dict[str, Any]], tuple]:
+    """``fetch(current)``: the tuple of ``current[name]`` for ``names`` (itemgetter returns a bare value for one
+    name, and raises on none: wrapped for those)."""
+    if len(names) >= 2:
+        return itemgetter(*names)
+    return lambda current: tuple(current[name] for name in names)
 
 
 def unaccepted_command(check, command) -> str:

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import gc
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -42,8 +43,10 @@ class MemoryRun:
     wall_time: float  # [s] the step loop alone, as RunResult.wall_time
 
 
-def run_in_memory(config: Config, *, label: str = "in-memory") -> MemoryRun:
-    """Run ``config`` to the scenario's end (or run.duration) in process and return its :class:`MemoryRun`."""
+def run_in_memory(config: Config, *, label: str = "in-memory",
+                  progress: Callable[[float, float], None] | None = None) -> MemoryRun:
+    """Run ``config`` to the scenario's end (or run.duration) in process and return its :class:`MemoryRun`;
+    ``progress(sim_time, wall)`` every 200 steps from step 0, as :func:`~edtsc_bringup.api.engine.run_inprocess`."""
     values = config.values_dict()
     _warm_up(build_closed_loop(values))
     loop = build_closed_loop(values)
@@ -58,7 +61,7 @@ def run_in_memory(config: Config, *, label: str = "in-memory") -> MemoryRun:
     voltage_, fis_ = topics.VOLTAGE.name, topics.FIS.name
     started = time.perf_counter()
     try:
-        for _, current in closed_loop_steps(loop, values, max_steps=max_steps):
+        for k, current in closed_loop_steps(loop, values, max_steps=max_steps):
             truth, traction, lateral = current[truth_], current[traction_], current[lateral_]
             fis, command = current[fis_], current[voltage_]
             append((truth.x, truth.y, truth.distance, truth.vx, truth.yaw_rate, truth.yaw_rate_reference,
@@ -69,6 +72,8 @@ def run_in_memory(config: Config, *, label: str = "in-memory") -> MemoryRun:
                     lateral.cornering_stiffness_rear, float(bool(lateral.rls_updated)),
                     current[yaw_].yaw_rate_reference, fis.correction_left, fis.correction_right, command.left,
                     command.right, current[driver_].throttle))
+            if progress is not None and k % 200 == 0:
+                progress(plant.time, time.perf_counter() - started)
     finally:
         gc.unfreeze()
     wall = time.perf_counter() - started
