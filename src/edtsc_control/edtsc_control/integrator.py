@@ -177,6 +177,7 @@ class VoltageIntegrator:
         # configured_dt [s]: the period of ``gate.max_voltage_step`` and of the default clock
         self.interface, self.configured_dt = interface, dt
         self._watched = (*LEVEL2_INPUTS, *LEVEL1_INPUTS) if watch_wheels else ("driver", *LEVEL1_INPUTS)
+        self._watched_level2 = tuple(name for name in LEVEL2_INPUTS if name in self._watched)  # in that order
         self._dt_ns = round(dt * 1e9)
         self._steps = 0
         self.watchdog: InputWatchdog | None = None  # started at the first step's clock
@@ -411,8 +412,9 @@ class VoltageIntegrator:
         self._steps += 1
         usable = self._receive(now, driver=driver, yaw=yaw, slip=slip, traction=traction, wheels=wheels)
         held = self._held
-        level2 = tuple(name for name in LEVEL2_INPUTS if name in self._watched and not usable[name])
-        level1 = tuple(name for name in LEVEL1_INPUTS if not usable[name])
+        # list comprehensions, not generator expressions, on the 5 ms path: the same tuples, a third of the cost
+        level2 = tuple([name for name in self._watched_level2 if not usable[name]])
+        level1 = tuple([name for name in LEVEL1_INPUTS if not usable[name]])
         if usable["traction"]:
             self._neutral_speed = held["traction"].vehicle_speed
         # the last rear wheel speeds received, stale or not: one consistent source for V_0 across a gap (a switch
@@ -421,7 +423,7 @@ class VoltageIntegrator:
         neutral = self._neutral(wheels_held if wheels_held is not None and _usable("wheels", wheels_held) else None)
         differential = controller = None
         self._gate_reference = None
-        fis = FisOutput(0.0, 0.0, 0.0, 0.0, 0.0)
+        fis = None
         if usable["driver"]:
             driver = held["driver"]
             differential = self._differential(driver)
@@ -433,7 +435,7 @@ class VoltageIntegrator:
             self.reset()  # the FIS input shaping restarts when the controller's command is used again
         left, right = self.fallback.step(now, level1=level1, level2=level2, controller=controller,
                                          differential=differential, neutral=neutral)
-        if self.fallback.level != FallbackLevel.NORMAL:
+        if fis is None or self.fallback.level != FallbackLevel.NORMAL:
             fis = FisOutput(0.0, 0.0, 0.0, 0.0, 0.0)
         supply = self._supply
         self.last_command = MotorVoltage(left=clamp(left, -supply, supply), right=clamp(right, -supply, supply),
