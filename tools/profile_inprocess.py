@@ -3,7 +3,8 @@
     python tools/profile_inprocess.py [--rounds N] [--mode fis]
 
 Wraps the real engine's calls (the plant's four methods, each core's ``step``, the command check, every CDR
-serialiser, the bag's step writer, the StepTiming construction) in timers and prints the wall time per step of
+serialiser, the bag's step writer, the StepTiming construction; inside the plant's step its numba kernels, sensor,
+driver and road models) in timers and prints the wall time per step of
 each [us] and its share; "rest" is the loop's own glue (the engine's generator, the per-step dicts and tuples)
 plus the wrappers' own call overhead (printed: ~0.1-0.3 us a call, ~30 calls a step). With ``--rounds`` N the
 run is repeated and the per-stage minimum over the rounds is printed (the least disturbed by other load), with
@@ -21,21 +22,26 @@ from collections import defaultdict
 from pathlib import Path
 
 import edtsc_bringup.api.engine as engine
+import edtsc_plant.simulator as simulator
 from edtsc_bringup.api.sim import run_config
 from edtsc_common.bench_reference import python_reference_ns_per_op
 
 CORES = ("torque_observer", "lateral_estimator", "yaw_controller", "slip_controller", "integrator")
 PLANT_METHODS = ("sensors", "driver_input", "ground_truth", "step")
+SUB = "  plant.step: "  # the sub-stages' prefix
 
 
 def _instrument(acc: dict[str, int]) -> None:
     clock = time.perf_counter_ns
 
+    active = [False]  # the global kernels count from the timed loop's construction on (not the warm-up's first call)
+
     def timed(name, f):
-        def wrapper(*args):
+        def wrapper(*args, **kwargs):
             t = clock()
-            result = f(*args)
-            acc[name] += clock() - t
+            result = f(*args, **kwargs)
+            if active[0]:
+                acc[name] += clock() - t
             return result
         return wrapper
 
@@ -44,15 +50,20 @@ def _instrument(acc: dict[str, int]) -> None:
     built = [0]
 
     def build_timed(values):
-        loop = build(values)
         built[0] += 1
-        if built[0] % 2 == 0:  # run_inprocess builds a warm-up loop first, then the timed one
+        active[0] = built[0] % 2 == 0
+        loop = build(values)
+        if active[0]:  # run_inprocess builds a warm-up loop first, then the timed one
             for method in PLANT_METHODS:
                 setattr(loop.plant, method, timed(f"plant.{method}", getattr(loop.plant, method)))
             for name in CORES:
                 core = loop.core(name)
                 core.step = timed(name, core.step)
             loop.command_check.accept = timed("command check", loop.command_check.accept)
+            plant = loop.plant  # inside plant.step (its sub-stages; not added into the step's sum)
+            for obj, method, name in ((plant._sensor_model, "measure", "sensor model"),
+                                      (plant._driver, "step", "driver model"), (plant._road, "mu_at", "road friction")):
+                _patch(obj, method, timed(f"{SUB}{name}", getattr(type(obj), method)))
         return loop
 
     class Serializer:
@@ -71,6 +82,22 @@ def _instrument(acc: dict[str, int]) -> None:
 
     engine.build_closed_loop, engine.FastSerializer, engine.BagRecorder, engine.StepTiming = (
         build_timed, Serializer, Recorder, timing)
+    # the plant's numba kernels, as simulator.py calls them (a module global and two model attributes)
+    simulator.rk4_advance = timed(f"{SUB}RK4 kernel", simulator.rk4_advance)
+    for kernel in ("outputs_into", "reference_into"):
+        setattr(simulator.m, kernel, timed(f"{SUB}{kernel} kernel", getattr(simulator.m, kernel)))
+
+
+def _patch(obj, method: str, timed_function) -> None:
+    """``obj.method`` through ``timed_function(obj, ...)`` (the class's function, timed); a class with __slots__
+    gets a slot-less subclass holding the timed method (same layout, so the instance's class can be swapped)."""
+    def bound(*args, **kwargs):
+        return timed_function(obj, *args, **kwargs)
+    try:
+        setattr(obj, method, bound)
+    except AttributeError:
+        cls = type(obj)
+        obj.__class__ = type(cls.__name__, (cls,), {"__slots__": (), method: timed_function})
 
 
 def _wrapper_ns() -> float:
@@ -117,7 +144,10 @@ def main() -> None:
             n = result.steps
             per_step = {k: v / n / 1e3 for k, v in acc.items()}
             per_step["total"] = result.wall_time / n * 1e6
-            per_step["rest"] = per_step["total"] - sum(v for k, v in per_step.items() if k != "total")
+            per_step["rest"] = per_step["total"] - sum(v for k, v in per_step.items()
+                                                       if k != "total" and not k.startswith(SUB))
+            inner = sum(v for k, v in per_step.items() if k.startswith(SUB))
+            per_step[f"{SUB}the rest (Python)"] = per_step.get("plant.step", 0.0) - inner
             for k, v in per_step.items():
                 best[k] = min(best.get(k, v), v)
     finally:
@@ -126,8 +156,11 @@ def main() -> None:
     print(f"steps {n}, rounds {args.rounds}; python_reference_ns_per_op {', '.join(f'{r:.0f}' for r in refs)}; "
           f"wrapper {_wrapper_ns():.0f} ns a call")
     for name, value in sorted(best.items(), key=lambda kv: -kv[1]):
-        if name != "total":
+        if name != "total" and not name.startswith(SUB):
             print(f"  {name:20s} {value:7.1f} us  {100 * value / total:5.1f} %")
+    for name, value in sorted(best.items(), key=lambda kv: -kv[1]):
+        if name.startswith(SUB):
+            print(f"  {name:40s} {value:7.1f} us  {100 * value / total:5.1f} %")
     print(f"  {'total':20s} {total:7.1f} us a step (per-stage minima: their sum may differ from it)")
 
 

@@ -12,11 +12,11 @@ import pytest
 
 from edtsc_common.config import default_config_dir, read_yaml_tree
 from edtsc_common.errors import ParameterError
-from edtsc_common.signals import DriverInput, SlipControl, TractionEstimate, YawControl
+from edtsc_common.signals import DriverInput, SlipControl, TractionEstimate, WheelSpeeds, YawControl
 from edtsc_control.differential import differential_voltages
 from edtsc_control.factory import make_slip_controller, make_voltage_integrator, make_yaw_controller
 from edtsc_control.fis import MamdaniFis
-from edtsc_control.integrator import VoltageIntegrator
+from edtsc_control.integrator import INPUT_CHECKS, VoltageIntegrator, _usable
 from edtsc_control.params import ControlParams
 
 # the paper's FIS (the issue-12 input shaping and the slip PID under it off: test_fis_input_shaping.py)
@@ -219,3 +219,28 @@ def test_factory_builds_the_cores_with_run_mode_and_names_a_bad_mode() -> None:
     assert make_yaw_controller(values).dt == 0.005 and make_slip_controller(values).dt == 0.005
     with pytest.raises(ParameterError, match=r"^run\.mode: must be one of"):
         make_voltage_integrator({**values, "run.mode": "fuzzy"})
+
+
+_FINITE_INPUTS = {
+    "driver": DriverInput(steering_angle=0.01, throttle=0.5, voltage_demand=120.0),
+    "yaw": YawControl(yaw_rate_reference=0.1, yaw_rate_error=-0.01, yaw_moment=50.0),
+    "slip": SlipControl(slip_ratio_reference=0.1, voltage_correction_left=-1.0, voltage_correction_right=0.0),
+    "traction": TractionEstimate(1.0, 1.0, 100.0, 100.0, 0.02, 0.03, 20.0),
+    "wheels": WheelSpeeds(front_left=60.0, front_right=60.0, rear_left=61.0, rear_right=61.0),
+}
+
+
+@pytest.mark.parametrize("name", sorted(INPUT_CHECKS))
+def test_an_input_is_unusable_with_any_checked_field_non_finite_or_flagged_invalid(name: str) -> None:
+    # the integrator's usability rule (module docstring, Faults), field by field: missing, NaN, +-inf, valid False
+    value = _FINITE_INPUTS[name]
+    assert _usable(name, value) is True
+    assert not _usable(name, None)
+    for field in INPUT_CHECKS[name]:
+        for bad in (math.nan, math.inf, -math.inf):
+            assert not _usable(name, dataclasses.replace(value, **{field: bad})), (field, bad)
+    unchecked = [f.name for f in dataclasses.fields(value) if f.name not in (*INPUT_CHECKS[name], "valid")]
+    for field in unchecked:  # a field the rule does not read does not make it unusable
+        assert _usable(name, dataclasses.replace(value, **{field: math.nan})), field
+    if name == "traction":
+        assert not _usable(name, dataclasses.replace(value, valid=False))
