@@ -67,10 +67,11 @@ def test_slip_pid_integral_and_derivative_over_jittered_steps():
 
 
 def test_fis_yaw_integral_over_jittered_steps():
-    """The FIS input shaping's S (issue 12): e_FIS = e (1 + k_I t) over the true time."""
+    """The FIS input shaping's S (issue 12): e_FIS = e (1 + k_I t) over the true time (a pure integral: no leak)."""
     default = ControlParams.default()
     params = dataclasses.replace(default, fis=dataclasses.replace(
-        default.fis, yaw_integral_gain=8.0, yaw_error_filter_time_constant=0.0, reference_feedforward_time=0.0))
+        default.fis, yaw_integral_gain=8.0, yaw_error_filter_time_constant=0.0, reference_feedforward_time=0.0,
+        yaw_integral_leak_time=0.0))
     shaped = VoltageIntegrator(params, mode="fis")
     yaw = YawControl(yaw_rate_reference=0.2, yaw_rate_error=0.004, yaw_moment=0.0)
     elapsed = 0.0

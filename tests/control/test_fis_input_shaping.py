@@ -14,7 +14,7 @@ from edtsc_control.params import ControlParams
 
 DEFAULT = ControlParams.default()
 PAPER_FIS = dataclasses.replace(DEFAULT.fis, yaw_integral_gain=0.0, reference_feedforward_time=0.0,
-                                slip_pid_weight=0.0, schedule_speed_exponent=0.0)
+                                slip_pid_weight=0.0, schedule_speed_exponent=0.0, yaw_integral_leak_time=0.0)
 DT = 0.005
 DRIVER = DriverInput(steering_angle=0.02, throttle=0.3, voltage_demand=150.0)
 TRACTION = TractionEstimate(0.0, 0.0, 0.0, 0.0, 0.04, 0.04, 20.0)

@@ -97,14 +97,15 @@ SCENARIOS: tuple[Case, ...] = (
 # KEY -> (low, high, log): the gains each mode's controller reads (a table per mode, alike by design)
 DEFAULT_SPACES: dict[str, dict[str, tuple[float, float, bool]]] = {
     "fis": {
-        # the ranges of the study behind the defaults (docs/tuning/fis/), each holding its default
-        "fis.gain": (0.15, 0.8, False),
-        "fis.yaw_rate_error_range": (0.1, 0.6, True),
-        "fis.traction_gain": (0.0, 0.2, False),
-        "fis.yaw_integral_gain": (0.0, 40.0, False),
-        "fis.reference_feedforward_time": (0.0, 0.06, False),
-        "fis.reference_feedforward_speed_exponent": (-0.5, 3.0, False),
-        "fis.schedule_speed_exponent": (-0.6, 0.4, False),
+        # the ranges of the study behind the defaults (docs/tuning/fis_leak/), each holding its default
+        "fis.gain": (0.25, 0.75, False),
+        "fis.yaw_rate_error_range": (0.2, 0.6, True),
+        "fis.traction_gain": (0.0, 0.05, False),
+        "fis.yaw_integral_gain": (15.0, 75.0, False),
+        "fis.reference_feedforward_time": (0.004, 0.03, False),
+        "fis.reference_feedforward_speed_exponent": (0.0, 1.6, False),
+        "fis.schedule_speed_exponent": (-0.4, 0.3, False),
+        "fis.yaw_integral_leak_time": (0.0, 0.6, False),
     },
     "independent": {
         "yaw_controller.proportional_gain": (1000.0, 15000.0, True),
