@@ -1,10 +1,12 @@
 """The fault matrix's ROS rows (issue 15), long: dlc100 fis on the seven-process lockstep graph with its fault relay,
 the same properties as the in-process rows (tests/faults/test_fault_matrix.py): no non-finite command, every command
 within the supply, the fallback level within 2 control periods of its cause and the recovery rule, no spin
-(|beta| < 10 deg), a bounded path error, /diagnostics naming the stale input and the level. A wire fault's run also
-equals the in-process engine's command for command; ``node.kill`` is the graph's own: the launcher SIGKILLs the
-lateral estimator, reports it, and the rest go to their fallbacks (the torque observer's no-lateral-input
-reference, checked by replaying its core; the integrator's level 1, held to the end: the node does not come back).
+(|beta| < 10 deg), a bounded path error, /diagnostics naming the stale input and the level. Every row also equals
+the in-process engine's run of the same fault command for command, level for level and in the car's path and
+slip. ``node.kill``: the launcher SIGKILLs the node and reports it, and the rest go to their fallbacks: with the
+lateral estimator, the torque observer's no-lateral-input reference (checked by replaying its core) and the
+integrator's level 1, held to the end (the node does not come back); with the integrator, the plant's inverters'
+command timeout: zero torque (V = K_b omega_m) from the kill step on, flagged on /diagnostics.
 
 The fallback levels come from replaying the integrator's inputs through its core, which must reproduce every
 recorded command bit for bit (api/fault_matrix_ros.py).
@@ -27,9 +29,11 @@ from edtsc_bringup.bagio.reader import custom_data, read_messages
 from edtsc_common import topics
 from edtsc_common.cdr import FastDeserializer
 from edtsc_common.config import load_config
+from edtsc_common.fault_wire import unpublished_closure
 from edtsc_common.faults import parse_fault
-from edtsc_common.node_specs import by_name
+from edtsc_common.node_specs import by_name, core_nodes
 from edtsc_common.run import CONTROL_PERIOD, STEP_NS
+from edtsc_plant.params import load_plant_params
 
 pytestmark = [pytest.mark.ros, pytest.mark.long]
 
@@ -47,6 +51,11 @@ def ros_case(spec: str):
 
 
 @functools.cache
+def inprocess_case(spec: str):
+    return run_case("dlc100", spec)
+
+
+@functools.cache
 def nominal():
     return run_case("dlc100", None)
 
@@ -60,7 +69,12 @@ def test_the_car_stays_safe_and_no_command_is_non_finite(spec: str, level: int |
     assert np.abs(run.path_error).max() <= np.abs(nominal().path_error).max() + PATH_MARGIN_M
 
 
-@pytest.mark.parametrize(("spec", "level"), CASES)
+INTEGRATOR_KILL = next(spec for spec, _ in CASES if spec.startswith("node.kill") and spec.endswith(":integrator"))
+KILLS = [spec for spec, _ in CASES if spec.startswith("node.kill")]
+
+
+# the integrator killed has no level of its own: its row is checked below (the plant's zero torque)
+@pytest.mark.parametrize(("spec", "level"), [c for c in CASES if c[0] != INTEGRATOR_KILL])
 def test_the_fallback_is_reached_within_two_periods(spec: str, level: int | None) -> None:
     run = ros_case(spec)
     if level is None:
@@ -75,12 +89,17 @@ def test_the_fallback_is_reached_within_two_periods(spec: str, level: int | None
         assert run.recovered
 
 
-@pytest.mark.parametrize(("spec", "level"), [c for c in CASES if not c[0].startswith("node.kill")])
-def test_a_wire_fault_gives_the_inprocess_engines_commands(spec: str, level: int | None) -> None:
-    ros, inprocess = ros_case(spec), run_case("dlc100", spec)
+@pytest.mark.parametrize(("spec", "level"), CASES)
+def test_the_ros_row_equals_the_inprocess_engines(spec: str, level: int | None) -> None:
+    """A wire fault through the relay, a killed node (its outputs relayed up to T, none after; in process the core
+    is not called from T on) and the foreign publisher: the same commands, levels, losses and car."""
+    ros, inprocess = ros_case(spec), inprocess_case(spec)
     assert np.array_equal(ros.commands, inprocess.commands)
     assert np.array_equal(ros.levels, inprocess.levels)
     assert ros.lost == inprocess.lost
+    assert np.array_equal(ros.body_slip, inprocess.body_slip)
+    assert np.array_equal(ros.path_error, inprocess.path_error)
+    assert np.array_equal(ros.timed_out, inprocess.timed_out) and ros.lost_commands == inprocess.lost_commands
 
 
 @pytest.mark.parametrize(("spec", "level"), [c for c in CASES if c[1] is not None])
@@ -96,35 +115,68 @@ def test_diagnostics_name_the_stale_input_and_the_level(spec: str, level: int) -
         assert any(node == f"{reader}/inputs" and lv == 2 and stale in msg for node, lv, msg in after), reader
 
 
-KILL = next(spec for spec, _ in CASES if spec.startswith("node.kill"))
+KILL = next(spec for spec, _ in CASES if spec.startswith("node.kill") and spec.endswith(":lateral_estimator"))
 
 
-def test_node_kill_is_reported_and_the_bag_is_valid() -> None:
-    ros_case(KILL)
-    bag = _ROOT / KILL.replace("@", "_").replace(":", "_")
+def _bag(spec: str) -> Path:
+    ros_case(spec)
+    return _ROOT / spec.replace("@", "_").replace(":", "_")
+
+
+@pytest.mark.parametrize("spec", KILLS)
+def test_node_kill_is_reported_and_the_bag_is_valid(spec: str) -> None:
+    bag = _bag(spec)
     data = custom_data(bag)
-    kill_step = round(parse_fault(KILL).start / CONTROL_PERIOD)
+    node = parse_fault(spec).node
+    kill_step = round(parse_fault(spec).start / CONTROL_PERIOD)
     report = json.loads(data["edtsc.node_kill"])
-    assert report["node"] == "lateral_estimator" and report["step"] == kill_step and report["returncode"] == -9
+    assert report["node"] == node and report["step"] == kill_step and report["returncode"] == -9
     assert data["edtsc.complete"] == "true"
     steps = int(data["edtsc.steps"])
     messages = read_messages(bag)  # the reader checks every topic's count against metadata.yaml
-    assert steps == len(nominal().commands)  # the scenario ran to its end, as without the fault
-    stamps = [t for t, _ in messages[topics.LATERAL.name]]
-    assert stamps == [k * STEP_NS for k in range(kill_step)]  # everything before the kill, nothing after
-    for topic in (topics.TRACTION, topics.SLIP, topics.VOLTAGE, topics.FIS):
-        assert len(messages[topic.name]) == steps, topic.name  # the rest of the graph kept going
+    assert steps == len(inprocess_case(spec).commands)  # the scenario ran to its end, as in process
+    for name in by_name(node).publishes:  # everything before the kill, nothing after
+        assert [t for t, _ in messages[name]] == [k * STEP_NS for k in range(kill_step)], name
+    silenced = unpublished_closure(by_name(node).publishes)  # and what needs it as a same-step input
+    for spec_ in core_nodes():
+        for name in spec_.publishes:
+            if name not in silenced:
+                assert len(messages[name]) == steps, name  # the rest of the graph kept going
     killed = [s for _, array in messages[topics.DIAGNOSTICS.name] for s in array.status
               if s.name == "launcher/node.kill"]
-    assert len(killed) == 1 and "lateral_estimator" in killed[0].message
+    assert len(killed) == 1 and node in killed[0].message
+
+
+def test_killing_the_integrator_leaves_the_car_on_zero_torque() -> None:
+    """From the kill step k_T on, every step runs on the plant's safe command, counted and flagged: the step
+    timing's deadline missed, ``plant/command_timeout`` ERROR naming the command topic from step k_T. Zero torque
+    is V = K_b omega_m (eq. 2 at I = 0), not 0 V: once the current of the last command has decayed (5 L/R), the
+    motor current stays inside the zero-order hold's error, K_b max|omega_m(k+1) - omega_m(k)| / R, while 0 V at
+    these speeds would ask more than 25 times the inverter's current limit (K_b omega_m / R)."""
+    run, bag = ros_case(INTEGRATOR_KILL), _bag(INTEGRATOR_KILL)
+    kill_step = round(parse_fault(INTEGRATOR_KILL).start / CONTROL_PERIOD)
+    steps = len(run.commands)
+    assert not run.timed_out[:kill_step].any() and run.timed_out[kill_step:].all()
+    assert run.lost_commands == steps - kill_step
+    timeouts = [(k, lv, msg) for k, node, lv, msg in run.statuses if node == "plant/command_timeout"]
+    assert timeouts[0][:2] == (kill_step, 2) and topics.VOLTAGE.name in timeouts[0][2]
+    assert all(lv == 2 for _, lv, _ in timeouts)
+    motor = load_plant_params(run_config(scenario="dlc100", mode="fis", clock="lockstep").values_dict()).motor
+    truth = [m for _, m in read_messages(bag, [topics.GROUND_TRUTH.name])[topics.GROUND_TRUTH.name]]
+    omega_m = np.array([t.motor_speed for t in truth])
+    current = np.abs(np.array([t.motor_current for t in truth]))
+    settle = kill_step + int(np.ceil(5 * motor.inductance / motor.resistance / CONTROL_PERIOD))
+    bound = motor.back_emf_mechanical * np.abs(np.diff(omega_m[settle - 1:], axis=0)).max() / motor.resistance
+    assert current[settle:].max() <= bound
+    expected = motor.back_emf_mechanical * omega_m[kill_step:]  # the applied command: the back-EMF itself
+    np.testing.assert_allclose(run.commands[kill_step:], expected, rtol=1e-12)
+    assert (motor.back_emf_mechanical * omega_m[kill_step:] / motor.resistance).min() > 25 * motor.max_current
 
 
 def test_after_the_kill_the_torque_observer_runs_its_no_lateral_input_reference() -> None:
     """Its core replayed on the recorded inputs, the lateral estimate of the previous step (None from the kill on),
     reproduces every recorded traction estimate bit for bit."""
-    ros_case(KILL)
-    bag = _ROOT / KILL.replace("@", "_").replace(":", "_")
-    raw = read_messages(bag, raw=True)
+    raw = read_messages(_bag(KILL), raw=True)
     spec = by_name("torque_observer")
 
     def by_step(topic):

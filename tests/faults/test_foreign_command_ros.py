@@ -5,7 +5,9 @@ The foreign publisher (edtsc_bringup.foreign_publisher, its own process on the s
 the plant, so it holds zero torque (K_b omega_m) throughout. Asserted: the plant rejects and counts every foreign
 message (lossless QoS on both ends: the count is exact), says so on /diagnostics (``plant/command_integrity``
 ERROR naming the count, and ``foreign_commands`` in its own status), and the motors carry no current. The same
-publisher given the plant's token moves the motors to the inverter's current limit: the check is what stops it.
+publisher given the plant's token moves the motors to the inverter's current limit: the check is what stops it;
+and once it stops publishing, the plant's command timeout (``plant.command_timeout`` on the ROS clock,
+edtsc_plant.command_timeout) takes the motors back to zero torque and reports ``plant/command_timeout``.
 """
 
 from __future__ import annotations
@@ -36,6 +38,7 @@ class _Observer(Node):
         super().__init__("foreign_command_observer")
         self.statuses: list = []
         self.max_current = 0.0
+        self.last_current = 0.0
         self._truth = FastDeserializer(topics.GROUND_TRUTH)
         self.create_subscription(DiagnosticArray, topics.DIAGNOSTICS.name, self._on_diagnostics, 100)
         self.create_subscription(message_class(topics.GROUND_TRUTH.msgtype), topics.GROUND_TRUTH.name,
@@ -46,7 +49,8 @@ class _Observer(Node):
 
     def _on_truth(self, raw: bytes) -> None:
         truth = self._truth.deserialize(raw)[1]
-        self.max_current = max(self.max_current, *(abs(i) for i in truth.motor_current))
+        self.last_current = max(abs(i) for i in truth.motor_current)
+        self.max_current = max(self.max_current, self.last_current)
 
 
 def _run(token: int) -> tuple[_Observer, int]:
@@ -92,6 +96,7 @@ def test_the_plant_rejects_counts_and_reports_a_foreign_publisher(isolated_ros_d
     assert integrity[-1].message.startswith(f"{published} command(s) on /motors/voltage_command without")
     plant = [{v.key: v.value for v in s.values} for s in observer.statuses if s.name == "plant"]
     assert plant[-1]["foreign_commands"] == str(published)
+    assert not [s for s in observer.statuses if s.name == "plant/command_timeout"]  # no command ever: none lost
     # [A] zero torque held: the 0 V / 300 V command never reached a motor. Not 0: the held back-EMF is the shaft's at
     # the step's start and the coasting wheel slows within the 5 ms hold (a few amperes); applied, it is 400 A
     assert observer.max_current < 50.0
@@ -102,3 +107,11 @@ def test_the_same_publisher_with_the_plants_token_drives_the_motors(isolated_ros
     assert published >= 300
     assert not [s for s in observer.statuses if s.name == "plant/command_integrity"]
     assert observer.max_current > 300.0  # [A] 0 V at speed brakes at the inverter's 400 A limit
+    # the publisher stops at 3 s, 1 s before the plant's end: its last command ages past plant.command_timeout
+    # (0.1 s) and the inverters go to zero torque (V = K_b omega_m), reported and counted
+    timeouts = [s for s in observer.statuses if s.name == "plant/command_timeout"]
+    assert timeouts and timeouts[0].level == b"\x02" and topics.VOLTAGE.name in timeouts[0].message
+    lost = int({v.key: v.value for v in timeouts[-1].values}["lost_commands"])
+    plant = [{v.key: v.value for v in s.values} for s in observer.statuses if s.name == "plant"]
+    assert lost > 0 and plant[-1]["lost_commands"] == str(lost)
+    assert observer.last_current < 50.0  # [A] zero torque again at the end (the coasting hold's few amperes)

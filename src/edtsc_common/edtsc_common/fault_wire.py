@@ -25,8 +25,8 @@ from dataclasses import dataclass
 from edtsc_common.faults import FaultSpec, FaultStage
 from edtsc_common.node_specs import NodeSpec, by_name, core_nodes
 
-__all__ = ["KILL_TOPIC", "NOTICE_TOPIC", "RAW_SUFFIX", "RelayPlan", "decode_notice", "encode_notice", "raw_topic",
-           "relay_plan", "unpublished_closure"]
+__all__ = ["KILL_TOPIC", "NOTICE_TOPIC", "RAW_SUFFIX", "RelayPlan", "decode_notice", "encode_notice", "kill_of",
+           "raw_topic", "relay_plan", "unpublished_closure"]
 
 NOTICE_TOPIC = "/sim/fault/withheld"  # std_msgs/String "STAMP_NS TOPIC [TOPIC ...]" (encode_notice)
 KILL_TOPIC = "/sim/fault/kill"  # std_msgs/UInt64, latched: the relay asks the launcher to SIGKILL now (data: k_T)
@@ -84,6 +84,20 @@ class RelayPlan:
     def active(self) -> bool:
         return bool(self.plant_topics or self.killed)
 
+    def withholds(self, topic: str) -> bool:
+        """True if a notice may name ``topic``: a faulted plant topic or the killed node's output, or a topic
+        downstream of one (:func:`unpublished_closure`). The plant listens to notices only when its command topic
+        is one (``node.kill@T:integrator``: its command timeout, edtsc_plant.command_timeout)."""
+        return topic in unpublished_closure((*self.plant_topics, *self.killed_outputs))
+
+    def whole_topics(self) -> tuple[str, ...]:
+        """The topics a lockstep run with this plan publishes on every step: the plant's, and every core node's
+        output no notice can name (with the integrator killed: every estimate and control; otherwise the
+        integrator's, which publishes every period). The recorder's progress and completeness topics."""
+        gappy = unpublished_closure((*self.plant_topics, *self.killed_outputs))
+        plant = by_name("plant").publishes
+        return (*plant, *(name for spec in core_nodes() for name in spec.publishes if name not in gappy))
+
     def remaps(self, node: str) -> tuple[str, ...]:
         """The topics node ``node`` (a NodeSpec name, or ``recorder``) publishes or reads on ``raw_topic``: the
         plant its faulted outputs, the killed node its outputs, the recorder the plant's faulted topics (the bag
@@ -93,17 +107,23 @@ class RelayPlan:
         return self.killed_outputs if node == self.killed else ()
 
 
-def relay_plan(faults: Sequence[FaultSpec], dt: float) -> RelayPlan:
-    """The relay's plan for ``faults`` (wire faults and at most one ``node.kill``; ``foreign.command`` is not a
-    relay's: ValueError)."""
+def kill_of(faults: Sequence[FaultSpec], dt: float) -> tuple[str | None, int]:
+    """(the node ``node.kill`` kills, the first step it does not publish: round(T / dt)); (None, 0) without one;
+    ValueError for a second one. Both engines' rule (the relay's plan; api/faulted.py in process)."""
     kills = [f for f in faults if f.kind == "node.kill"]
     if len(kills) > 1:
         raise ValueError("node.kill: one per run")
+    return (kills[0].node, round(kills[0].start / dt)) if kills else (None, 0)
+
+
+def relay_plan(faults: Sequence[FaultSpec], dt: float) -> RelayPlan:
+    """The relay's plan for ``faults`` (wire faults and at most one ``node.kill``; ``foreign.command`` is not a
+    relay's: ValueError)."""
+    killed, kill_step = kill_of(faults, dt)
     if any(f.kind == "foreign.command" for f in faults):
         raise ValueError("foreign.command: not a fault of the relay")
     plant_topics = FaultStage(faults, seed=0, dt=dt).topics()
-    if not kills:
+    if killed is None:
         return RelayPlan(plant_topics=tuple(plant_topics))
-    kill = kills[0]
-    return RelayPlan(plant_topics=tuple(plant_topics), killed=kill.node, kill_step=round(kill.start / dt),
-                     killed_outputs=by_name(kill.node).publishes)
+    return RelayPlan(plant_topics=tuple(plant_topics), killed=killed, kill_step=kill_step,
+                     killed_outputs=by_name(killed).publishes)

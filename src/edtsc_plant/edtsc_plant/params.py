@@ -114,9 +114,11 @@ class SimulationParams(ParamGroup):
 
 @dataclass(frozen=True)
 class PlantOptions(ParamGroup):
-    """Design-study options of the plant (config/simulation.yaml, ``plant.*``)."""
+    """Options of the plant (config/simulation.yaml, ``plant.*``): the design study's ideal actuator, the inverters'
+    command timeout."""
 
     ideal_yaw_moment: bool = spec("-")  # N_z of /control/yaw applied straight to the body (simulator.py)
+    command_timeout: float = spec("s", gt=0.0)  # realtime: largest age of a held command (command_timeout.py)
 
 
 class _TopLevel(ParamGroup):

@@ -9,13 +9,21 @@ topic) is never applied; it is counted and reported on /diagnostics as ``plant/c
 the count, at the first one, then at most once a second while the count grows, and at the end) and in the plant's
 own status (``foreign_commands``). In lockstep the plant keeps waiting for the integrator's command of the step.
 
+The inverters' command timeout (edtsc_plant/command_timeout.py): a step whose command is lost runs on zero torque
+(V = K_b omega_m, the back-EMF; 0 A with the current interface), reported as ``plant/command_timeout`` (ERROR
+naming the command topic) and counted (``lost_commands``). In lockstep a command is lost only when the fault
+relay's notice for the step names the command topic (parameter ``fault_notices``, set by the launcher when it
+kills the integrator: ``node.kill@T:integrator``); the relay sends it on the plant's driver input of that step, so
+it never comes before the plant waits for the step. In realtime the latest command is lost once older than
+``plant.command_timeout`` on the node's ROS clock.
+
 Clock modes (parameter run.clock):
 - lockstep: step k+1 is integrated only when the command stamped t_k has arrived (bounded wait: run.command_timeout,
   then an error diagnostic and exit code 3). The run is released by a latched /sim/start from the launcher, or
   at once when run.wait_for_start is false (``ros2 run`` against your own nodes).
 - realtime: a 200 Hz wall-clock timer applies the latest command (zero torque, the
-  motors' back-EMF K_b omega_m, before the first one) and reports
-  the command's age and missed deadlines.
+  motors' back-EMF K_b omega_m, before the first one and once it is older than ``plant.command_timeout``) and
+  reports the command's age and missed deadlines.
 """
 
 from __future__ import annotations
@@ -29,12 +37,13 @@ from diagnostic_msgs.msg import DiagnosticStatus
 from rclpy.duration import Duration
 from rclpy.task import Future
 from rosgraph_msgs.msg import Clock
-from std_msgs.msg import UInt64
+from std_msgs.msg import String, UInt64
 
 from edtsc_common import topics
 from edtsc_common.cdr import CLOCK_STRUCT, ENCAPSULATION, FastDeserializer, FastSerializer
 from edtsc_common.command_token import CommandTokenCheck, run_token
 from edtsc_common.errors import ParameterError
+from edtsc_common.fault_wire import NOTICE_TOPIC, decode_notice
 from edtsc_common.qos import profile_of, subscription_qos
 from edtsc_common.ros_node import (
     DIAGNOSTIC_PERIOD_STEPS,
@@ -46,8 +55,10 @@ from edtsc_common.ros_node import (
     run_node,
 )
 from edtsc_common.ros_params import declare_config_parameters
-from edtsc_common.run import CONTROL_PERIOD, RunParams, step_stamp_ns
+from edtsc_common.run import CONTROL_PERIOD, STEP_NS, RunParams, step_stamp_ns
 from edtsc_common.signals import MotorVoltage, StepTiming
+from edtsc_plant.command_timeout import STATUS_NAME as TIMEOUT_STATUS
+from edtsc_plant.command_timeout import CommandTimeout, safe_command
 from edtsc_plant.params import load_plant_params
 from edtsc_plant.simulator import PlantSimulator
 
@@ -95,18 +106,13 @@ class PlantNode(StepNode):
         truth_publisher, _ = self._step_publishers[topics.GROUND_TRUTH.name]
         truth_serialize = FastSerializer(topics.GROUND_TRUTH, frame_id="map").serialize  # world frame
         self._step_publishers[topics.GROUND_TRUTH.name] = (truth_publisher, truth_serialize)
-        # command.interface: the volts, or a torque-controlled inverter's current set-points (simulator.step)
-        command_topic = topics.command_topic(values)
-        self._command_deserializer = FastDeserializer(command_topic)
-        self._token_check = CommandTokenCheck(run_token(values))  # command integrity (module docstring)
         self._done_pub = self.create_publisher(UInt64, topics.DONE, LATCHED_QOS)
-        # the command's QoS follows qos.profile (a bare ros2 run of the core nodes publishes it volatile: 'car')
-        self.create_subscription(message_class(command_topic.msgtype), command_topic.name, self._on_command,
-                                 subscription_qos(command_topic.name, profile_of(values)), raw=True)
+        self._open_command_input(values, params.plant.command_timeout)
         self._published_at = 0.0
         self._pending_timing: tuple[StepTiming, int] | None = None  # the last applied step's, not yet published
         self._background = BackgroundPublisher()  # the recorder-only topics: clock, ground truth, step timing
-        self._latest: tuple[MotorVoltage, int, float] | None = None  # realtime: (command, its step, arrival)
+        # realtime: (command, its step, arrival [s] monotonic, arrival [ns] on the ROS clock)
+        self._latest: tuple[MotorVoltage, int, float, int] | None = None
         self._missed = 0
         self._running = False
         self._match_timer = None  # realtime start: polls until the readers have matched (_start)
@@ -121,6 +127,21 @@ class PlantNode(StepNode):
             self.create_subscription(UInt64, topics.START, self._on_start, LATCHED_QOS)
         else:
             self._start()
+
+    def _open_command_input(self, values, timeout: float) -> None:
+        """The command subscription, its token check and the inverters' command timeout (with ``fault_notices``
+        in lockstep: the relay's notices too)."""
+        # command.interface: the volts, or a torque-controlled inverter's current set-points (simulator.step)
+        command_topic = topics.command_topic(values)
+        self._interface = topics.command_interface(values)
+        self._command_deserializer = FastDeserializer(command_topic)
+        self._token_check = CommandTokenCheck(run_token(values))  # command integrity (module docstring)
+        self._timeout = CommandTimeout(command_topic.name, timeout)
+        # the command's QoS follows qos.profile (a bare ros2 run of the core nodes publishes it volatile: 'car')
+        self.create_subscription(message_class(command_topic.msgtype), command_topic.name, self._on_command,
+                                 subscription_qos(command_topic.name, profile_of(values)), raw=True)
+        if self.declare_parameter("fault_notices", False).value and self._run.clock == "lockstep":
+            self.create_subscription(String, NOTICE_TOPIC, self._on_notice, STEP_QOS)
 
     # --- lifecycle ---------------------------------------------------------------------------------
     def _on_start(self, _msg: UInt64) -> None:
@@ -162,9 +183,11 @@ class PlantNode(StepNode):
         self._running = False
         self._publish_pending_timing()
         self._background.flush()  # every step's messages are out before /sim/done says how many there are
+        self._last_stamp = step_stamp_ns(self._sim.step_index)
         if self._token_check.rejected:
-            self._last_stamp = step_stamp_ns(self._sim.step_index)
             self.publish_extra_status("plant/command_integrity", *self._token_check.status())
+        if self._timeout.lost:
+            self.publish_extra_status(TIMEOUT_STATUS, *self._timeout.status())
         self.publish_status(step_stamp_ns(self._sim.step_index))  # before /sim/done: the recorder closes after it
         self._done_pub.publish(UInt64(data=self._sim.step_index))
         if await_recorder:
@@ -241,11 +264,34 @@ class PlantNode(StepNode):
             self._report_foreign_commands()
             return
         if self._run.clock == "realtime":
-            self._latest = (command, stamp // step_stamp_ns(1), time.monotonic())
+            self._latest = (command, stamp // STEP_NS, time.monotonic(), self.get_clock().now().nanoseconds)
             return
         if not self._running or stamp != step_stamp_ns(self._sim.step_index):
             return  # not the command of the step being waited for (a late duplicate)
+        self._timeout.applied(self._sim.step_index)
         self._apply(command, self._sim.step_index, time.monotonic() - self._published_at, False)
+        self._report_timeout()
+        self._next_step()
+
+    def _on_notice(self, msg: String) -> None:
+        """Lockstep with the integrator killed: the relay's notice that a step's command will not come."""
+        try:
+            stamp, withheld = decode_notice(msg.data)
+        except ValueError:
+            self.malformed_messages += 1
+            return
+        if self._timeout.topic not in withheld:
+            return
+        self._timeout.withhold(stamp // STEP_NS)
+        step = self._sim.step_index
+        if self._running and self._held_since is None and self._timeout.withheld(step):
+            self._timeout.lose(step)  # the inverters' command timeout: zero torque for this step
+            self._apply(safe_command(self._sim, self._interface), -1, -1.0, True)
+            self._report_timeout()
+            self._next_step()
+
+    def _next_step(self) -> None:
+        """After a lockstep step: end the run, wait for the recorder, or publish the next step's outputs."""
         if self._ended():
             self._finish(await_recorder=self._recorder_flow_control)
         elif self._recorder_flow_control and self._sim.step_index - self._recorded > RECORDER_MAX_LAG:
@@ -253,6 +299,16 @@ class PlantNode(StepNode):
             self._recorder_holds += 1
         else:
             self._publish_outputs()
+
+    def _report_timeout(self) -> None:
+        """``plant/command_timeout`` on /diagnostics when :meth:`CommandTimeout.report_due` says so (the stamp: the
+        step just applied)."""
+        step = self._sim.step_index - 1
+        if self._timeout.report_due(step):
+            level, message, values = self._timeout.status()
+            self._last_stamp = step_stamp_ns(step)
+            (self.get_logger().error if level == 2 else self.get_logger().warning)(message)
+            self.publish_extra_status(TIMEOUT_STATUS, level, message, values)
 
     def _report_foreign_commands(self) -> None:
         """``plant/command_integrity`` on /diagnostics when :meth:`CommandTokenCheck.report_due` says so."""
@@ -300,14 +356,20 @@ class PlantNode(StepNode):
         if not self._running:
             return
         now = time.monotonic()
-        if self._latest is None:
+        step = self._sim.step_index
+        if self._latest is None:  # nothing has started yet: zero torque, not a lost command
             command, command_step, age = self._sim.zero_torque_command(), -1, math.inf
+        elif self._timeout.expired(self.get_clock().now().nanoseconds, self._latest[3]):
+            self._timeout.lose(step)  # the inverters' command timeout (module docstring)
+            command, command_step, age = safe_command(self._sim, self._interface), -1, math.inf
         else:
-            command, command_step, arrival = self._latest
+            command, command_step, arrival, _ = self._latest
             age = now - arrival
-        missed = command_step != self._sim.step_index or age > self._run.realtime_deadline
-        self._missed += int(missed and self._sim.step_index > 0)
+            self._timeout.applied(step)
+        missed = command_step != step or age > self._run.realtime_deadline
+        self._missed += int(missed and step > 0)
         self._apply(command, command_step, age if math.isfinite(age) else -1.0, missed)
+        self._report_timeout()
         if self._ended():
             self._finish()
             return
@@ -317,7 +379,7 @@ class PlantNode(StepNode):
         values = super().status_values()
         values.update(step=str(self._sim.step_index), missed_deadlines=str(self._missed),
                       rejected_commands=str(self._sim.rejected_commands), clock=self._run.clock,
-                      foreign_commands=str(self._token_check.rejected),
+                      foreign_commands=str(self._token_check.rejected), lost_commands=str(self._timeout.lost),
                       recorder_holds=str(self._recorder_holds), recorder_hold_time=f"{self._held_seconds:.3f}")
         return values
 

@@ -6,10 +6,12 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
+from edtsc_common import topics
 from edtsc_common.command_token import CommandTokenCheck, run_token
 from edtsc_common.errors import ParameterError
 from edtsc_common.node_specs import core_nodes
 from edtsc_common.run import RunParams
+from edtsc_plant.command_timeout import CommandTimeout
 from edtsc_plant.params import load_plant_params
 from edtsc_plant.simulator import PlantSimulator
 
@@ -17,7 +19,8 @@ from edtsc_plant.simulator import PlantSimulator
 @dataclass
 class ClosedLoop:
     """The plant and the five cores of the node graph (field names: the node names of node_specs.NODES), and the
-    plant's check of the commands' run token (``command_check``, as plant_node's: edtsc_common.command_token)."""
+    plant's check of the commands' run token (``command_check``, as plant_node's: edtsc_common.command_token) and
+    its inverters' command timeout (``command_timeout``: edtsc_plant.command_timeout)."""
 
     plant: PlantSimulator
     torque_observer: Any
@@ -27,6 +30,7 @@ class ClosedLoop:
     integrator: Any
     run: RunParams
     command_check: CommandTokenCheck
+    command_timeout: CommandTimeout
 
     def core(self, name: str) -> Any:
         """The core of the node called ``name`` in node_specs.NODES."""
@@ -44,4 +48,6 @@ def build_closed_loop(values: Mapping[str, Any]) -> ClosedLoop:
                              f"alone, N_z goes straight to the body), got mode {run.mode}")
     return ClosedLoop(plant=PlantSimulator(plant_params, seed=run.seed), run=run,
                       command_check=CommandTokenCheck(run_token(values)),
+                      command_timeout=CommandTimeout(topics.command_topic(values).name,
+                                                     plant_params.plant.command_timeout),
                       **{spec.name: spec.build_core(values) for spec in core_nodes()})

@@ -204,10 +204,13 @@ def _final_diagnostics(loop, steps: int) -> bytes:
         ("plant", {"rejected_commands": str(loop.plant.rejected_commands),
                    "foreign_commands": str(loop.command_check.rejected)}),
         ("integrator", {"rejected_inputs": str(getattr(loop.integrator, "rejected_inputs", 0))}))]
-    if loop.command_check.rejected:  # as plant_node at its end: the foreign commands' final count
-        from edtsc_bringup.api.faulted import INTEGRITY_STATUS  # imports this module
+    from edtsc_bringup.api.faulted import INTEGRITY_STATUS, TIMEOUT_STATUS  # imports this module
 
+    if loop.command_check.rejected:  # as plant_node at its end: the foreign commands' final count
         statuses.append((INTEGRITY_STATUS, *loop.command_check.status()))
+    if loop.command_timeout.lost:  # and the lost commands' (nothing without: fault-free bags unchanged)
+        statuses[0][3]["lost_commands"] = str(loop.command_timeout.lost)
+        statuses.append((TIMEOUT_STATUS, *loop.command_timeout.status()))
     return diagnostics_cdr(step_stamp_ns(steps), statuses)
 
 
@@ -234,6 +237,7 @@ def _run_faulted(config: Config, loop: ClosedLoop, *, out: Path, progress, fault
     JSON {topic: {publisher: count}}: the matrix checks the bag against it). ``observe(k, published, statuses,
     withheld)`` sees every step (the fault matrix's record)."""
     from edtsc_bringup.api.faulted import FOREIGN_COMMAND, faulted_loop_steps  # imports this module
+    from edtsc_common.fault_wire import kill_of, relay_plan
 
     values = config.values_dict()
     plant = loop.plant
@@ -247,10 +251,13 @@ def _run_faulted(config: Config, loop: ClosedLoop, *, out: Path, progress, fault
     stage = FaultStage(faults, seed=loop.run.seed, dt=CONTROL_PERIOD)
     steps = 0
     counts = _PublishCounts()
+    kill = kill_of(faults, CONTROL_PERIOD)
     try:
-        for k, published, statuses, withheld in faulted_loop_steps(loop, values, stage, max_steps=max_steps):
+        for k, published, statuses, withheld in faulted_loop_steps(loop, values, stage, max_steps=max_steps,
+                                                                   kill=kill):
             stamp = step_stamp_ns(k)
-            published[timing_] = StepTiming(step=k, command_age=0.0, deadline_missed=False, command_step=k)
+            # (a step without a command has its own: faulted._plant_command)
+            published.setdefault(timing_, StepTiming(step=k, command_age=0.0, deadline_missed=False, command_step=k))
             if observe is not None:
                 observe(k, published, statuses, withheld)
             bag.write(clock_, ENCAPSULATION + CLOCK_STRUCT.pack(*divmod(stamp, 1_000_000_000)), stamp)
@@ -275,8 +282,10 @@ def _run_faulted(config: Config, loop: ClosedLoop, *, out: Path, progress, fault
         raise
     wall = time.perf_counter() - started
     lost = json.dumps(dict(sorted(stage.lost.items())))
-    # the plant's topics and the integrator's (published every period) must be whole; the others may have gaps
-    required = (*PLANT.outputs, topics.VOLTAGE, topics.FIS)
+    # the plant's topics must be whole, and the cores' that no withheld message silences (the integrator's: it
+    # publishes every period, unless killed); the others may have gaps (the ROS recorder's rule: fault_wire)
+    plan = relay_plan(tuple(f for f in faults if f.kind != "foreign.command"), CONTROL_PERIOD)
+    required = tuple(topics.BY_NAME[name] for name in plan.whole_topics())
     complete = bag.close(steps=steps, extra={"edtsc.fault_lost": lost, "edtsc.published": counts.json()},
                          required=required)
     return RunResult(bag=out, steps=steps, sim_time=steps * CONTROL_PERIOD, wall_time=wall, complete=complete)

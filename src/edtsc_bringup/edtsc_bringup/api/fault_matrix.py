@@ -30,6 +30,7 @@ import numpy as np
 
 from edtsc_bringup.api.cores import build_closed_loop
 from edtsc_bringup.api.engine import _run_faulted, _warm_up
+from edtsc_bringup.api.faulted import APPLIED_COMMAND
 from edtsc_bringup.bagio import custom_data
 from edtsc_common import topics
 from edtsc_common.config import load_config
@@ -58,10 +59,14 @@ def fault_cases(scenario: str) -> tuple[tuple[str, int | None], ...]:
 
 
 def expected_level(spec: str) -> int | None:
+    """The expected fallback level of ``spec``'s fault kind (``node.kill``: of the killed node's case)."""
     from edtsc_bringup.api.fault_matrix_ros import ROS_CASES  # imports this module
 
-    template = spec.split("@")[0]
-    return next(level for t, level in (*CASES, *ROS_CASES) if t.split("@")[0] == template)
+    kind = spec.split("@")[0]
+    cases = [(t, level) for t, level in (*CASES, *ROS_CASES) if t.split("@")[0] == kind]
+    if kind == "node.kill":
+        cases = [(t, level) for t, level in cases if t.endswith(":" + parse_fault(spec).node)]
+    return cases[0][1]
 
 
 @dataclass
@@ -84,6 +89,9 @@ class FaultRun:
     published: dict[str, dict[str, int]] = field(default_factory=dict)  # topic -> publisher -> messages published
     recorded: dict[str, int] = field(default_factory=dict)  # topic -> messages in the bag
     rejected_commands: int = 0  # foreign commands the plant rejected (edtsc_common.command_token)
+    # (n,) bool: the plant ran step k on its zero-torque command, the step's command lost (edtsc_plant.command_timeout)
+    timed_out: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
+    lost_commands: int = 0  # the plant's count of them
     bag: Path | None = None  # the run's bag, when run_case was given one
 
     def not_recorded(self) -> dict[str, int]:
@@ -156,7 +164,8 @@ def run_case(scenario: str, spec: str | None, *, mode: str = "fis", seed: int = 
                     caused=np.array(record.caused), withheld=np.array(record.withheld), statuses=record.statuses,
                     lost=lost, unpublished=record.unpublished, recovery_time=params.recovery_time,
                     recovery_rate=params.recovery_rate, published=published, recorded=recorded,
-                    rejected_commands=loop.command_check.rejected, bag=Path(bag) if bag is not None else None)
+                    rejected_commands=loop.command_check.rejected, timed_out=np.array(record.timed_out),
+                    lost_commands=loop.command_timeout.lost, bag=Path(bag) if bag is not None else None)
 
 
 class _CaseRecord:
@@ -168,15 +177,19 @@ class _CaseRecord:
         self._fallback = loop.integrator.fallback
         self._topic = topic
         self.commands, self.levels, self.beta, self.path, self.caused, self.withheld = [], [], [], [], [], []
+        self.timed_out: list[bool] = []
         self.statuses: list[tuple[int, str, int, str]] = []
         self.unpublished: dict[str, int] = {}
 
     def step(self, k: int, published, changed, lost) -> None:
-        command = published[topics.VOLTAGE.name]  # the integrator's (a foreign command is under its own key)
+        # what the plant applied: the integrator's command (a foreign one is rejected), or with the integrator
+        # killed the plant's zero-torque command (edtsc_plant.command_timeout)
+        command = published[APPLIED_COMMAND]
         self.commands.append((command.left, command.right))
         self.levels.append(int(self._fallback.level))
         self.caused.append(bool(self._fallback.causes))
         self.withheld.append(self._topic in lost)
+        self.timed_out.append(published[topics.STEP_TIMING.name].deadline_missed)  # lockstep: only a lost command
         truth = published[topics.GROUND_TRUTH.name]
         self.beta.append(truth.body_slip_angle)
         self.path.append(truth.path_lateral_error)
@@ -202,6 +215,9 @@ def row(run: FaultRun, nominal: FaultRun, engine: str = "inprocess") -> dict[str
     """The README table's figures of one case against the same scenario without a fault."""
     level = expected_level(run.spec)
     reached = run.reached_ms(level) if level is not None else None
+    if run.lost_commands:  # the integrator killed: the plant's zero torque is the fallback, from the fault's step
+        first = round(parse_fault(run.spec).start / CONTROL_PERIOD)
+        reached = (int(np.flatnonzero(run.timed_out)[0]) - first) * CONTROL_PERIOD * 1e3
     return {"engine": engine, "scenario": run.scenario, "fault": run.spec, "expected level": level,
             "reached ms": reached, "max beta deg": float(np.degrees(np.max(np.abs(run.body_slip)))),
             "max path error m": float(np.max(np.abs(run.path_error))),
@@ -210,7 +226,7 @@ def row(run: FaultRun, nominal: FaultRun, engine: str = "inprocess") -> dict[str
             "lost": sum(run.lost.values()), "unpublished": sum(run.unpublished.values()),
             # the publishers' own counts exist in process only (edtsc.published); a ROS row says "-"
             "not recorded": sum(run.not_recorded().values()) if run.published else None,
-            "rejected": run.rejected_commands}
+            "rejected": run.rejected_commands, "lost commands": run.lost_commands}
 
 
 def _ros_rows() -> list[dict[str, object]]:
@@ -234,6 +250,8 @@ def format_table(rows: list[dict[str, object]]) -> str:
         level = "none (undetectable)" if r["expected level"] is None else str(r["expected level"])
         if str(r["fault"]).startswith("foreign.command"):
             level = f"none ({r['rejected']} foreign commands rejected by the plant)"
+        if r.get("lost commands"):
+            level = f"plant: zero torque ({r['lost commands']} commands lost)"
         reached = "-" if r["reached ms"] is None else f"{r['reached ms']:.0f}"
         lines.append(f"| {r.get('engine', 'inprocess')} | {r['scenario']} | `{r['fault']}` | {level} | {reached} | "
                      f"{r['max beta deg']:.2f} | "

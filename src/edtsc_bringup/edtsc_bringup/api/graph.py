@@ -12,10 +12,11 @@ faulted topics: their publishers are remapped to ``<topic>/raw`` (``--ros-args -
 the fault stage delivers, with notices of what it withholds so that lockstep goes on (edtsc_common.fault_wire). The
 recorder reads the plant's raw topics (the bag holds what the plant published, as in process). ``node.kill``: the
 launcher SIGKILLs the node when the relay says the sim reached T, logs it, reports it on /diagnostics and in the
-bag's metadata (``edtsc.node_kill``), and the run goes on without it. ``foreign.command@T:D``: one more process,
-edtsc_bringup.foreign_publisher, publishes the token-less command on /motors/voltage_command from T for D (stamped
-as the step of the /clock it follows); the plant rejects and counts it whatever the arrival order (its token check
-comes before the step match), so lockstep stays deterministic.
+bag's metadata (``edtsc.node_kill``), and the run goes on without it (the integrator killed: the plant reads the
+notices too and runs each step without a command on zero torque, its inverters' command timeout).
+``foreign.command@T:D``: one more process, edtsc_bringup.foreign_publisher, publishes the token-less command on
+/motors/voltage_command from T for D (stamped as the step of the /clock it follows); the plant rejects and counts it
+whatever the arrival order (its token check comes before the step match), so lockstep stays deterministic.
 """
 
 from __future__ import annotations
@@ -105,7 +106,9 @@ def relayed_endpoints(expected: Mapping[str, tuple[int, int]], plan: RelayPlan, 
         out[name] = (1, subscribers - 1)
     for name in plan.killed_outputs:
         out[raw_topic(name)] = (1, 1)
-    out[NOTICE_TOPIC] = (1, sum(spec.make_core is not None for spec in GRAPH) if notices else 0)
+    # read by every core node, and by the plant when its command may be withheld (its command timeout)
+    readers = sum(spec.make_core is not None for spec in GRAPH) + int(plan.withholds(T.VOLTAGE.name))
+    out[NOTICE_TOPIC] = (1, readers if notices else 0)
     if plan.killed:
         out[KILL_TOPIC] = (1, 1)
         if T.DRIVER.name not in plan.plant_topics:
@@ -244,6 +247,8 @@ def _node_arguments(executable: str, config: Config, *, workdir: Path, out: Path
     args: list[str] = []
     if executable == "plant_node":
         args += ["-p", "run.wait_for_start:=true", "-p", "run.recorder_flow_control:=true"]
+        if lockstep and plan.withholds(T.VOLTAGE.name):  # the integrator killed: its command timeout's notices
+            args += ["-p", "fault_notices:=true"]
     if executable in MANAGED_EXECUTABLES:  # the launcher drives their transitions (_bring_up)
         args += ["-p", "autostart:=false"]
         if plan.active and lockstep:
@@ -265,8 +270,8 @@ def _node_arguments(executable: str, config: Config, *, workdir: Path, out: Path
         custom.write_text(yaml.safe_dump(data))
         args += ["-p", f"output:={out}", "-p", f"custom_data_file:={custom}"]
         whole = by_executable("plant_node").publishes
-        if faults and lockstep:  # the plant's and the integrator's (every period) topics whole, the estimates gappy
-            whole = (*whole, *by_name("integrator").publishes)
+        if faults and lockstep:  # the plant's topics whole, and the cores' outputs no notice can name
+            whole = plan.whole_topics()
         if faults:
             late = [str(workdir / "fault_lost.yaml"), str(workdir / "node_kill.yaml")]
             args += ["-p", f"late_custom_data_files:=[{','.join(late)}]"]

@@ -81,11 +81,12 @@ def sim_command(*, out: Path, scenario: str | None = None, mode: str | None = No
 
 
 # wire faults both engines apply (the ROS engine through its fault relay, edtsc_bringup.fault_relay_node); both a
-# foreign command publisher (api/faulted.py; the ROS engine: the foreign_publisher process); node.kill needs
-# processes (the ROS graph)
+# foreign command publisher (api/faulted.py; the ROS engine: the foreign_publisher process) and node.kill (the ROS
+# graph: SIGKILL of the process; in process: the core publishes nothing from T on, which is what the graph's relay
+# makes of the kill)
 _WIRE_FAULTS = ("imu.dropout", "imu.nan", "imu.bias", "wheels.stuck", "wheels.loss", "feedback.delay",
                 "driver.burst_loss")
-_INPROCESS_FAULTS = (*_WIRE_FAULTS, "foreign.command")
+_INPROCESS_FAULTS = (*_WIRE_FAULTS, "node.kill", "foreign.command")
 _ROS_FAULTS = (*_WIRE_FAULTS, "node.kill", "foreign.command")
 
 
@@ -95,9 +96,7 @@ def check_faults(faults, engine: str, *, compose: str = "none", clock: str = "lo
     kills = [fault for fault in faults if fault.kind == "node.kill"]
     for fault in faults:
         if engine == "inprocess" and fault.kind not in _INPROCESS_FAULTS:
-            raise FaultSpecError(f"--fault {fault.text}: {fault.kind} needs the ROS graph's processes "
-                                 "(--engine ros)" if fault.kind == "node.kill" else
-                                 f"--fault {fault.text}: {fault.kind} is not implemented yet")
+            raise FaultSpecError(f"--fault {fault.text}: {fault.kind} is not implemented yet")
         if engine != "inprocess" and fault.kind not in _ROS_FAULTS:
             raise FaultSpecError(f"--fault {fault.text}: {fault.kind} is not implemented yet")
         if engine != "inprocess" and compose != "none":
@@ -108,11 +107,12 @@ def check_faults(faults, engine: str, *, compose: str = "none", clock: str = "lo
             # 0.8 s of the plant's topics on this loaded host; not tested, so not offered
             raise FaultSpecError(f"--fault {fault.text}: the ROS engine injects faults in lockstep only "
                                  "(--clock lockstep)")
-        if fault.kind == "node.kill" and fault.node == "integrator":
-            # the lockstep plant waits for every command; without the integrator it would need an inverter-side
-            # command timeout (not implemented)
-            raise FaultSpecError(f"--fault {fault.text}: killing the integrator leaves the plant without a command "
-                                 "source; not implemented (the plant has no command timeout yet)")
+        if engine != "inprocess" and fault.kind == "node.kill" and fault.node == "integrator" and \
+                interface != "voltage":
+            # the relay takes over the integrator's voltage-interface outputs only (fault_wire.relay_plan): the
+            # current set-points would stop whenever the SIGKILL lands, not deterministically at T
+            raise FaultSpecError(f"--fault {fault.text}: killing the integrator in the ROS engine needs "
+                                 "command.interface voltage")
     if len(kills) > 1:
         raise FaultSpecError(f"--fault {kills[1].text}: one node.kill per run")
     foreign = [fault for fault in faults if fault.kind == "foreign.command"]
