@@ -102,6 +102,33 @@ def test_the_ros_row_equals_the_inprocess_engines(spec: str, level: int | None) 
     assert np.array_equal(ros.timed_out, inprocess.timed_out) and ros.lost_commands == inprocess.lost_commands
 
 
+@pytest.mark.parametrize(("spec", "level"), CASES)
+def test_the_bag_holds_every_message_each_publisher_published(spec: str, level: int | None) -> None:
+    """Each process's own count per topic (the bag's edtsc.published, written by the recorder from the files the
+    publishers leave when they end) against the MCAP's records counted with the mcap library; /diagnostics is not
+    counted (edtsc_common.published_counts). A killed node's outputs in the bag are the relay's (forwarded up to
+    the kill), a foreign publisher's commands its own."""
+    run = ros_case(spec)
+    assert run.published and run.recorded
+    assert run.not_recorded() == {}
+    assert set(run.recorded) == set(run.published)
+    steps = len(run.commands)
+    for topic in (topics.CLOCK, topics.IMU, topics.WHEELS, topics.MOTOR_FEEDBACK, topics.DRIVER,
+                  topics.GROUND_TRUTH, topics.STEP_TIMING):
+        assert run.published[topic.name] == {"plant": steps}, topic.name
+    fault = parse_fault(spec)
+    kill_step = round(fault.start / CONTROL_PERIOD)
+    if fault.kind == "node.kill":
+        for name in by_name(fault.node).publishes:
+            assert run.published[name] == {"fault_relay": kill_step}, name
+    commands = {"integrator": steps} if spec != INTEGRATOR_KILL else {"fault_relay": kill_step}
+    if fault.kind == "foreign.command":
+        commands["foreign_publisher"] = round(fault.duration / CONTROL_PERIOD)
+    assert run.published[topics.VOLTAGE.name] == commands
+    for name, missing in run.unpublished.items():  # a core that did not compute published nothing, and no more
+        assert sum(run.published[name].values()) == steps - missing, name
+
+
 @pytest.mark.parametrize(("spec", "level"), [c for c in CASES if c[1] is not None])
 def test_diagnostics_name_the_stale_input_and_the_level(spec: str, level: int) -> None:
     run = ros_case(spec)

@@ -12,7 +12,8 @@ per step (ticked by the plant's driver input); at the kill step the relay asks t
 (latched :data:`~edtsc_common.fault_wire.KILL_TOPIC`).
 
 Parameters: ``faults`` (string array of specs), ``seed`` (run.seed), ``report_file`` (YAML written on each change
-of the lost counts: ``edtsc.fault_lost``, which the recorder adds to the bag's metadata).
+of the lost counts: ``edtsc.fault_lost``, which the recorder adds to the bag's metadata), ``published_counts_file``
+(the killed node's outputs it published, written when it ends: edtsc_common.published_counts).
 """
 
 from __future__ import annotations
@@ -33,6 +34,7 @@ from edtsc_common.cdr import FastDeserializer, FastSerializer
 from edtsc_common.errors import FaultSpecError
 from edtsc_common.fault_wire import KILL_TOPIC, NOTICE_TOPIC, encode_notice, raw_topic, relay_plan, unpublished_closure
 from edtsc_common.faults import FaultStage, parse_fault
+from edtsc_common.published_counts import PublishedCounts
 from edtsc_common.ros_node import LATCHED_QOS, STEP_QOS, message_class, run_node
 from edtsc_common.run import CONTROL_PERIOD, STEP_NS
 
@@ -47,6 +49,9 @@ class FaultRelayNode(Node):
         specs = list(self.declare_parameter("faults", [""]).value)
         seed = int(self.declare_parameter("seed", 1).value)
         self._report_file = self.declare_parameter("report_file", "").value
+        # what the recorder records from the relay: the killed node's outputs (edtsc_common.published_counts)
+        self._counts_file = self.declare_parameter("published_counts_file", "").value
+        self.published = PublishedCounts(self.get_name())
         faults = [parse_fault(text) for text in specs if text]
         if not faults:
             raise FaultSpecError("fault_relay: no faults given (-p faults:=[SPEC, ...])")
@@ -102,6 +107,7 @@ class FaultRelayNode(Node):
         if stamp // STEP_NS < self._plan.kill_step:
             publisher.publish(raw)
             self.forwarded[name] = self.forwarded.get(name, 0) + 1
+            self.published.add(name)
 
     def _tick(self, stamp: int) -> None:
         """The plant published step ``stamp``: from the kill step on, the killed node's outputs will not come."""
@@ -120,6 +126,11 @@ class FaultRelayNode(Node):
             self._stage.lost[name] = self._stage.lost.get(name, 0) + 1
         self._notify(stamp, self._killed_closure)
         self._report()
+
+    def close(self) -> None:
+        """On every exit path (run_node): the published counts to ``published_counts_file``, if one is set."""
+        if self._counts_file:
+            self.published.write(self._counts_file)
 
     def _notify(self, stamp: int, names) -> None:
         self._notices.publish(String(data=encode_notice(stamp, names)))

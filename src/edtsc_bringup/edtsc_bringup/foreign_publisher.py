@@ -31,6 +31,7 @@ from edtsc_common.cdr import FastSerializer
 from edtsc_common.config import load_config
 from edtsc_common.errors import ParameterError
 from edtsc_common.faults import foreign_command
+from edtsc_common.published_counts import PublishedCounts
 from edtsc_common.ros_node import STEP_QOS, message_class, run_node
 from edtsc_common.run import STEP_NS
 from edtsc_common.signals import MotorVoltage
@@ -47,6 +48,7 @@ class ForeignPublisher(Node):
         duration = float(self.declare_parameter("duration", math.inf).value)
         token = int(self.declare_parameter("run_token", 0).value)
         self._linger = bool(self.declare_parameter("linger", False).value)
+        self._counts_file = self.declare_parameter("published_counts_file", "").value  # edtsc_common.published_counts
         profile = self.declare_parameter("qos.profile", "lockstep").value
         supply = float(self.declare_parameter(
             "motor.supply_voltage", float(load_config().values_dict()["motor.supply_voltage"])).value)
@@ -96,9 +98,14 @@ class ForeignPublisher(Node):
             self.done.set_result(self.published)
 
     def close(self) -> None:
-        """On every exit path (also Ctrl-C before the window ended): the count so far on stdout."""
+        """On every exit path (also Ctrl-C before the window ended): the count so far on stdout, and in
+        ``published_counts_file`` if one is set."""
         if not self._finished:
             print(f"foreign_publisher: published {self.published}", flush=True)
+        if self._counts_file:
+            counts = PublishedCounts(self.get_name())
+            counts.add(topics.VOLTAGE.name, self.published)
+            counts.write(self._counts_file)
 
 
 def main(args: list[str] | None = None) -> None:

@@ -2,9 +2,11 @@
 
 Parameters: ``output`` (bag directory to create), ``done_timeout`` [s], ``custom_data_file`` (YAML of the
 metadata's custom data), ``late_custom_data_files`` (YAML files read when the bag closes, for what is known only
-during the run: the fault relay's lost counts, the launcher's node.kill report), ``required_topics``,
-``progress_topics``. The bag's log time of each message is its header stamp (sim time), so lockstep bags are
-deterministic. The node ends by itself once the plant's latched
+during the run: the fault relay's lost counts, the launcher's node.kill report), ``published_counts_files``
+(the publishers' count files: the bag closes once they are all there, or COUNTS_TIMEOUT after the last step, and
+their union is ``edtsc.published``, edtsc_common.published_counts), ``required_topics``, ``progress_topics``. The
+bag's log time of each message is its header stamp (sim time), so lockstep bags are deterministic. The node ends by
+itself once the plant's latched
 /sim/done says N steps were run and every per-step topic holds N messages (or after ``done_timeout``, then the
 bag is marked incomplete and the exit code is 1). Ctrl-C closes the bag too: it stays readable, with metadata.
 
@@ -19,6 +21,7 @@ runs more than plant_node.RECORDER_MAX_LAG (30) steps ahead of what the recorder
 
 from __future__ import annotations
 
+import json
 import sys
 import time
 from pathlib import Path
@@ -32,6 +35,7 @@ from std_msgs.msg import UInt64
 from edtsc_bringup.bagio import BagRecorder, cdr_stamp_ns
 from edtsc_common import topics
 from edtsc_common.errors import ParameterError
+from edtsc_common.published_counts import merge
 from edtsc_common.qos import ANY_PROFILE_LOSSLESS_QOS
 from edtsc_common.ros_node import LATCHED_QOS, STEP_QOS, message_class, run_node
 
@@ -39,6 +43,7 @@ __all__ = ["RecentMessages", "RecorderNode", "main"]
 
 POLL_PERIOD = 0.01  # [s] between two drains of the readers: 2-5 steps of a lockstep run, 2 of a realtime one
 FINAL_DIAGNOSTICS_GRACE = 0.2  # [s] of polling after the last step arrived, for the nodes' final statuses
+COUNTS_TIMEOUT = 20.0  # [s] wall clock after the last step arrived, for the publishers' count files
 
 
 class RecentMessages:
@@ -105,6 +110,9 @@ class RecorderNode(Node):
         self._per_step = [t.name for t in recorded if t.per_step and (list(progress) == ["all"]
                                                                             or t.name in progress)]
         self._late_files = [f for f in self.declare_parameter("late_custom_data_files", [""]).value if f]
+        # the publishers' count files (edtsc_common.published_counts): waited for before the bag closes, then
+        # written into its metadata as edtsc.published
+        self._count_files = [f for f in self.declare_parameter("published_counts_files", [""]).value if f]
         self._complete_at: float | None = None
         self._executor = EventsExecutor()
         self._executor.add_node(self)
@@ -147,6 +155,16 @@ class RecorderNode(Node):
         if self._expected is None or self.done.done():
             return
         missing = self._bag.missing(self._expected, self._required)
+        if not missing and self._count_files and merge(self._count_files)[1]:
+            # every step is in; the publishers' counts come when they end (the launcher ends them after the plant)
+            now = time.monotonic()
+            if self._complete_at is None:
+                self._complete_at = now
+            if now - self._complete_at > COUNTS_TIMEOUT:
+                self.get_logger().error(f"no published counts after {COUNTS_TIMEOUT:g} s from: "
+                                        f"{', '.join(merge(self._count_files)[1])}")
+                self._close()
+            return
         if not missing:
             # every step is in; the nodes' last /diagnostics (the plant's final status, with its missed deadlines,
             # goes out just before /sim/done, on another topic) get a short grace to arrive too
@@ -163,6 +181,11 @@ class RecorderNode(Node):
 
     def _late_custom_data(self) -> dict[str, str]:
         extra: dict[str, str] = {}
+        if self._count_files:
+            published, absent = merge(self._count_files)
+            extra["edtsc.published"] = json.dumps(published)
+            if absent:
+                extra["edtsc.published_missing"] = ",".join(absent)
         for name in self._late_files:
             path = Path(name)
             if path.is_file():

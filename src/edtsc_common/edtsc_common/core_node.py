@@ -208,8 +208,7 @@ class CoreNode(LifecycleNodeMixin, StepNode):
         finally:
             self._timer_stepping = False
         for topic_name, value in outputs:
-            publisher, serialize = self._step_publishers[topic_name]
-            publisher.publish(serialize(stamp, value))
+            self.publish_output(topic_name, stamp, value)
 
     def input_health(self) -> tuple[int, str, dict[str, str]]:
         """(level, message, values) of the inputs now (edtsc_common.health): the stale or non-finite ones, and

@@ -29,6 +29,7 @@ from edtsc_common.cdr import FastDeserializer, FastSerializer
 from edtsc_common.errors import EdtscError
 from edtsc_common.fault_wire import NOTICE_TOPIC, decode_notice
 from edtsc_common.local_bus import LocalBus
+from edtsc_common.published_counts import PublishedCounts
 from edtsc_common.qos import LOCKSTEP_QOS, publisher_qos, subscription_qos
 from edtsc_common.run import STEP_NS
 from edtsc_common.stamp_sync import StampSynchronizer
@@ -102,6 +103,10 @@ class StepNode(Node):
         self._diagnostics = self.create_publisher(DiagnosticArray, DIAGNOSTICS.name, 10)
         self._bus: LocalBus | None = None  # a composed stack's in-process bus (edtsc_common.local_bus)
         self._bus_handles: list[tuple[str, Any]] = []
+        # what this node published per topic, written to published_counts_file when it ends (the SIL launcher's,
+        # for the bag's edtsc.published: edtsc_common.published_counts); "" = not written
+        self.published = PublishedCounts(node_name)
+        self._published_counts_file = self.declare_parameter("published_counts_file", "").value
 
     @property
     def dropped_steps(self) -> int:
@@ -194,6 +199,12 @@ class StepNode(Node):
         """Publish one value on an open step output (the neutral command of a deactivating integrator)."""
         publisher, serialize = self._step_publishers[topic_name]
         publisher.publish(serialize(stamp, value))
+        self.published.add(topic_name)
+
+    def close(self) -> None:
+        """On every exit path (run_node): the published counts to ``published_counts_file``, if one is set."""
+        if self._published_counts_file:
+            self.published.write(self._published_counts_file)
 
     def _make_callback(self, name: str, deserializer: FastDeserializer) -> Callable[[bytes], None]:
         def callback(raw: bytes) -> None:
@@ -226,6 +237,7 @@ class StepNode(Node):
                 bus.publish(topic_name, stamp, value)
             publisher, serialize = self._step_publishers[topic_name]
             publisher.publish(serialize(stamp, value))
+            self.published.add(topic_name)
         self._steps += 1
         if self._steps % DIAGNOSTIC_PERIOD_STEPS == 0:
             self.publish_status(stamp)

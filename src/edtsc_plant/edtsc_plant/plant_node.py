@@ -215,7 +215,8 @@ class PlantNode(StepNode):
         return self._sim.finished or (self._max_steps is not None and self._sim.step_index >= self._max_steps)
 
     # --- one step ----------------------------------------------------------------------------------
-    def _publish_outputs(self) -> None:
+    def _publish_outputs(self, *, resend: bool = False) -> None:
+        """Step k's outputs; ``resend``: step 0 again while the graph matches (the same messages: not counted)."""
         # what the estimators and controllers wait for goes out first; clock and ground truth (recorder only)
         # after, so their cost overlaps with the graph's work on the step
         stamp = step_stamp_ns(self._sim.step_index)
@@ -230,6 +231,10 @@ class PlantNode(StepNode):
         background(self._clock_publisher, ENCAPSULATION + CLOCK_STRUCT.pack(*divmod(stamp, 1_000_000_000)))
         truth_publisher, truth_serialize = self._step_publishers[topics.GROUND_TRUTH.name]
         background(truth_publisher, truth_serialize(stamp, self._sim.ground_truth()))
+        if not resend:
+            for topic in (topics.IMU, topics.WHEELS, topics.MOTOR_FEEDBACK, topics.DRIVER, topics.CLOCK,
+                          topics.GROUND_TRUTH):
+                self.published.add(topic.name)
 
     def _publish_pending_timing(self) -> None:
         if self._pending_timing is not None:
@@ -237,6 +242,7 @@ class PlantNode(StepNode):
             self._pending_timing = None
             publisher, serialize = self._step_publishers[topics.STEP_TIMING.name]
             self._background.publish(publisher, serialize(stamp, timing))
+            self.published.add(topics.STEP_TIMING.name)
 
     def _publish(self, topic: topics.Topic, value: object, stamp: int) -> None:
         publisher, serialize = self._step_publishers[topic.name]
@@ -342,7 +348,7 @@ class PlantNode(StepNode):
         if self._running and self._sim.step_index == 0 and waited > STEP0_RESEND_PERIOD:
             # discovery can lag the launcher's view of the graph by a moment; step 0 is re-sent until answered
             # (every node and the recorder keep the first copy of a stamp only)
-            self._publish_outputs()
+            self._publish_outputs(resend=True)
             return
         if self._running and waited > self._run.command_timeout:
             message = (f"no /motors/voltage_command for step {self._sim.step_index} within "

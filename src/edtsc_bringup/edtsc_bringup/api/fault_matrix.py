@@ -224,14 +224,13 @@ def row(run: FaultRun, nominal: FaultRun, engine: str = "inprocess") -> dict[str
             "nominal path error m": float(np.max(np.abs(nominal.path_error))),
             "non-finite commands": int(np.count_nonzero(~np.isfinite(run.commands))),
             "lost": sum(run.lost.values()), "unpublished": sum(run.unpublished.values()),
-            # the publishers' own counts exist in process only (edtsc.published); a ROS row says "-"
+            # the publishers' own counts (edtsc.published: in process the engine's, over ROS each node's; "-"
+            # without them)
             "not recorded": sum(run.not_recorded().values()) if run.published else None,
             "rejected": run.rejected_commands, "lost commands": run.lost_commands}
 
 
 def _ros_rows() -> list[dict[str, object]]:
-    import tempfile
-
     from edtsc_bringup.api.fault_matrix_ros import ros_fault_cases, run_ros_case
 
     nominal = run_case("dlc100", None)  # the fault-free lockstep graph equals it (tests/bringup/test_sil_run.py)

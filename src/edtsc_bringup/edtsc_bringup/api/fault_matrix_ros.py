@@ -9,6 +9,8 @@ a step is missing) through a fresh integrator core, and checks that the replay's
 recorded one bit for bit (a ValueError at the first step that differs): the levels are then the recorded run's.
 ``foreign.command``: the launcher's foreign publisher, not the relay; the integrator's commands are those with the
 run's token, and the row's ``rejected_commands`` is the plant's final ``plant/command_integrity`` count.
+``published``: the bag's ``edtsc.published``, every publisher's own counts (edtsc_common.published_counts; not
+/diagnostics), against ``recorded``, the MCAP's records counted with the mcap library.
 ``node.kill@T:integrator``: from the kill step on the plant applied its zero-torque command (K_b omega_m), which
 is recomputed from the ground truth; ``timed_out`` is the plant's /sim/step_timing ``deadline_missed`` (in lockstep
 set only for a lost command) and ``lost_commands`` its final ``plant/command_timeout`` count.
@@ -22,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from edtsc_bringup.api.cores import build_closed_loop
-from edtsc_bringup.api.fault_matrix import START, FaultRun
+from edtsc_bringup.api.fault_matrix import START, FaultRun, recorded_counts
 from edtsc_bringup.api.sim import execute, run_config
 from edtsc_bringup.bagio.reader import custom_data, read_messages
 from edtsc_common import topics
@@ -95,6 +97,9 @@ def bag_case(bag: Path, scenario: str, spec: str | None, values) -> FaultRun:
                  if isinstance(status.level, bytes) else int(status.level), status.message)
                 for stamp, status in diagnostics]
     lost_counts = json.loads(custom_data(bag).get("edtsc.fault_lost", "{}"))
+    # the publishers' own counts (edtsc_common.published_counts: /diagnostics is not counted) and the MCAP's records
+    published = json.loads(custom_data(bag).get("edtsc.published", "{}"))
+    recorded_ = {t: n for t, n in recorded_counts(bag).items() if t != topics.DIAGNOSTICS.name}
     params = build_closed_loop(values).integrator.fallback_params
     return FaultRun(scenario=scenario, spec=spec or "none", commands=np.array(replay["commands"]),
                     levels=np.array(replay["levels"]),
@@ -106,7 +111,8 @@ def bag_case(bag: Path, scenario: str, spec: str | None, values) -> FaultRun:
                     recovery_time=params.recovery_time, recovery_rate=params.recovery_rate,
                     rejected_commands=_last_count(diagnostics, "plant/command_integrity", "rejected_commands"),
                     timed_out=np.array([recorded[topics.STEP_TIMING.name][k].deadline_missed for k in range(steps)]),
-                    lost_commands=_last_count(diagnostics, TIMEOUT_STATUS, "lost_commands"))
+                    lost_commands=_last_count(diagnostics, TIMEOUT_STATUS, "lost_commands"), published=published,
+                    recorded=recorded_ if published else {}, bag=bag)
 
 
 def _replay(bag: Path, recorded, faults, values, steps: int) -> dict[str, list]:

@@ -240,11 +240,30 @@ def graph_processes(compose: str = "none") -> list[tuple[str, Path]]:
     return processes
 
 
+def count_files(workdir: Path, plan: RelayPlan, faults: Sequence[FaultSpec], *, lockstep: bool) -> dict[str, Path]:
+    """Executable -> the file its published counts go to (edtsc_common.published_counts), in a faulted lockstep run
+    of the seven-process graph (none otherwise): the plant, every core node but a killed one (SIGKILL: it writes
+    nothing, and what the recorder holds of it came through the relay), the relay, the foreign publisher."""
+    if not (faults and lockstep):
+        return {}
+    executables = [spec.executable for spec in GRAPH if spec.executable != "recorder_node"
+                   and spec.name != plan.killed]
+    if plan.active:
+        executables.append(RELAY_EXECUTABLE)
+    if split_foreign(faults)[1] is not None:
+        executables.append(FOREIGN_EXECUTABLE)
+    (workdir / "published").mkdir(exist_ok=True)
+    return {executable: workdir / "published" / f"{executable}.json" for executable in executables}
+
+
 def _node_arguments(executable: str, config: Config, *, workdir: Path, out: Path, plan: RelayPlan,
                     faults: Sequence[FaultSpec]) -> list[str]:
     """The ``--ros-args`` of one process beyond the parameter file."""
     lockstep = config["run.clock"].value == "lockstep"
+    counts = count_files(workdir, plan, faults, lockstep=lockstep)
     args: list[str] = []
+    if executable in counts and executable != RELAY_EXECUTABLE:
+        args += ["-p", f"published_counts_file:={counts[executable]}"]
     if executable == "plant_node":
         args += ["-p", "run.wait_for_start:=true", "-p", "run.recorder_flow_control:=true"]
         if lockstep and plan.withholds(T.VOLTAGE.name):  # the integrator killed: its command timeout's notices
@@ -255,11 +274,12 @@ def _node_arguments(executable: str, config: Config, *, workdir: Path, out: Path
             args += ["-p", "fault_notices:=true"]
     if executable == FOREIGN_EXECUTABLE:
         foreign = split_foreign(faults)[1]
-        return ["-p", f"start:={float(foreign.start)!r}", "-p", f"duration:={float(foreign.duration)!r}",
+        return [*args, "-p", f"start:={float(foreign.start)!r}", "-p", f"duration:={float(foreign.duration)!r}",
                 "-p", "linger:=true"]  # up until the run ends: its last status reaches the recorder
     if executable == RELAY_EXECUTABLE:
         relay = {"faults": [f.text for f in split_foreign(faults)[0]], "seed": int(config["run.seed"].value),
-                 "report_file": str(workdir / "fault_lost.yaml")}
+                 "report_file": str(workdir / "fault_lost.yaml"),
+                 "published_counts_file": str(counts.get(RELAY_EXECUTABLE, ""))}
         (workdir / "relay.yaml").write_text(yaml.safe_dump({"/**": {"ros__parameters": relay}}))
         return ["--params-file", str(workdir / "relay.yaml")]
     if executable == "recorder_node":
@@ -276,7 +296,8 @@ def _node_arguments(executable: str, config: Config, *, workdir: Path, out: Path
             late = [str(workdir / "fault_lost.yaml"), str(workdir / "node_kill.yaml")]
             args += ["-p", f"late_custom_data_files:=[{','.join(late)}]"]
             if lockstep:
-                args += ["-p", f"progress_topics:=[{','.join(whole)}]"]
+                args += ["-p", f"progress_topics:=[{','.join(whole)}]",
+                         "-p", f"published_counts_files:=[{','.join(str(f) for f in counts.values())}]"]
         if faults or not lockstep:  # see recorder_node: only the plant must be whole (realtime)
             args += ["-p", f"required_topics:=[{','.join(whole)}]"]
     node = "recorder" if executable == "recorder_node" else next(
@@ -314,6 +335,7 @@ def _run_graph(config: Config, *, domain_id: int, out: Path, progress: Callable[
     if foreign is not None:
         expected = foreign_endpoints(expected)
     killer = _Killer(plan, workdir / "node_kill.yaml") if plan.killed else None
+    counted = count_files(workdir, plan, faults, lockstep=lockstep)  # the publishers that report their counts
     try:
         for executable, path in executables:
             args = [str(path), "--ros-args"]
@@ -327,7 +349,7 @@ def _run_graph(config: Config, *, domain_id: int, out: Path, progress: Callable[
                                                          preexec_fn=_child_setup(executable, batch=lockstep))
         steps, run_wall = _supervise(processes, logs, domain_id=domain_id, progress=progress,
                                      match_timeout=match_timeout, end_timeout=end_timeout, expected=expected,
-                                     killer=killer)
+                                     killer=killer, counted=tuple(counted))
     except BaseException:  # Ctrl-C included: every node gets SIGINT, the recorder closes its bag
         _stop_all(processes)
         raise
@@ -344,8 +366,9 @@ def _run_graph(config: Config, *, domain_id: int, out: Path, progress: Callable[
 
 
 def _supervise(processes, logs, *, domain_id, progress, match_timeout, end_timeout, expected,
-               killer: _Killer | None = None) -> tuple[int, float]:
-    """Wait for the graph to match, release the plant, show progress, wait for the plant and the recorder to end.
+               killer: _Killer | None = None, counted: Sequence[str] = ()) -> tuple[int, float]:
+    """Wait for the graph to match, release the plant, show progress, wait for the plant and the recorder to end
+    (``counted``: the processes whose published counts the recorder awaits, ended once the plant is done).
     Returns (steps run, wall time of the run proper [s])."""
     launcher = _LauncherNode(domain_id, kill_requests=killer is not None)
     try:
@@ -353,7 +376,7 @@ def _supervise(processes, logs, *, domain_id, progress, match_timeout, end_timeo
         _wait_for_match(launcher, processes, logs, expected=expected, match_timeout=match_timeout)
         launcher.start()
         run_wall = _wait_for_end(launcher, processes, logs, progress=progress, end_timeout=end_timeout,
-                                 killer=killer)
+                                 killer=killer, counted=counted)
         for _ in range(20):  # the latched /sim/done may still be on its way
             if launcher.done_steps:
                 break
@@ -534,8 +557,10 @@ class _Killer:
 
 
 def _wait_for_end(launcher: _LauncherNode, processes, logs, *, progress, end_timeout: float,
-                  killer: _Killer | None = None) -> float:
-    """From the release of the plant until the plant and the recorder have exited; the run's wall time [s]."""
+                  killer: _Killer | None = None, counted: Sequence[str] = ()) -> float:
+    """From the release of the plant until the plant and the recorder have exited; the run's wall time [s]. Once
+    the plant is done, the ``counted`` processes get SIGINT: they write their published counts as they end, which
+    the recorder waits for before it closes the bag (edtsc_common.published_counts)."""
     run_started = time.perf_counter()
     last_report = 0.0
     plant, recorder = processes["plant_node"], processes["recorder_node"]
@@ -555,6 +580,7 @@ def _wait_for_end(launcher: _LauncherNode, processes, logs, *, progress, end_tim
         if plant_code not in (None, 0):
             raise GraphError(f"plant_node exited with code {plant_code}: {_tail(logs['plant_node'])}")
         if plant_code == 0 and recorder.poll() is None:
+            _stop_all({k: processes[k] for k in counted if k != "plant_node"})
             try:
                 recorder.wait(timeout=end_timeout)
             except subprocess.TimeoutExpired as exc:
