@@ -158,8 +158,9 @@ def _add_faults_command(sub) -> None:
     faults.add_argument("--scenario", action="append", default=None, help="scenario (repeatable; default: "
                         "dlc100 and track)")
     faults.add_argument("--out", type=Path, default=None, help="also write the table to this Markdown file")
-    faults.add_argument("--ros", action="store_true", help="also the ROS engine's rows (dlc100: imu.dropout, "
-                        "wheels.stuck, node.kill on the lockstep graph; about a minute each)")
+    faults.add_argument("--ros", action="store_true", help="also the ROS engine's rows (the same scenarios: every "
+                        "fault of the matrix plus node.kill of the lateral estimator and of the integrator, on the "
+                        "lockstep graph; 35-60 s each here)")
 
 
 def _add_sweep_command(sub) -> None:

@@ -230,13 +230,16 @@ def row(run: FaultRun, nominal: FaultRun, engine: str = "inprocess") -> dict[str
             "rejected": run.rejected_commands, "lost commands": run.lost_commands}
 
 
-def _ros_rows() -> list[dict[str, object]]:
+def _ros_rows(scenarios) -> list[dict[str, object]]:
     from edtsc_bringup.api.fault_matrix_ros import ros_fault_cases, run_ros_case
 
-    nominal = run_case("dlc100", None)  # the fault-free lockstep graph equals it (tests/bringup/test_sil_run.py)
+    rows = []
     with tempfile.TemporaryDirectory(prefix="edtsc-faults-ros-") as root:
-        return [row(run_ros_case("dlc100", spec, Path(root) / str(i)), nominal, engine="ros")
-                for i, (spec, _level) in enumerate(ros_fault_cases("dlc100"))]
+        for name in scenarios:
+            nominal = run_case(name, None)  # the fault-free lockstep graph equals it (tests/bringup/test_sil_run.py)
+            rows += [row(run_ros_case(name, spec, Path(root) / f"{name}-{i}"), nominal, engine="ros")
+                     for i, (spec, _level) in enumerate(ros_fault_cases(name))]
+    return rows
 
 
 def format_table(rows: list[dict[str, object]]) -> str:
@@ -263,15 +266,16 @@ def format_table(rows: list[dict[str, object]]) -> str:
 def faults_command(*, report: bool = True, scenario: list[str] | None = None, out: Path | None = None,
                    ros: bool = False) -> int:
     """``edtsc faults --report``: run the matrix and print (or write, ``out``) its table (``report``: the only
-    action so far, required by the parser); ``ros``: also the ROS engine's rows (api/fault_matrix_ros.py, dlc100),
-    their bags in a temporary directory."""
+    action so far, required by the parser); ``ros``: also the ROS engine's rows (api/fault_matrix_ros.py, the same
+    scenarios), their bags in a temporary directory."""
     rows = []
-    for name in scenario or ("dlc100", "track"):
+    scenarios = scenario or ("dlc100", "track")
+    for name in scenarios:
         nominal = run_case(name, None)
         for spec, _level in fault_cases(name):
             rows.append(row(run_case(name, spec), nominal))
     if ros:
-        rows += _ros_rows()
+        rows += _ros_rows(scenarios)
     table = format_table(rows)
     if out is not None:
         from edtsc_bringup.api.output import write_files

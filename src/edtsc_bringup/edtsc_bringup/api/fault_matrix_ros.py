@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from edtsc_bringup.api.cores import build_closed_loop
-from edtsc_bringup.api.fault_matrix import START, FaultRun, recorded_counts
+from edtsc_bringup.api.fault_matrix import CASES, START, FaultRun, recorded_counts
 from edtsc_bringup.api.sim import execute, run_config
 from edtsc_bringup.bagio.reader import custom_data, read_messages
 from edtsc_common import topics
@@ -40,15 +40,13 @@ from edtsc_plant.params import load_plant_params
 
 __all__ = ["ROS_CASES", "bag_case", "ros_fault_cases", "run_ros_case"]
 
-# the ROS rows (issue 15: at least these on dlc100 fis); (spec template, expected fallback level or None)
+# the ROS rows (issue 15: every fault of the in-process matrix, on dlc100 and track, plus the node kills);
+# (spec template, expected fallback level or None)
 ROS_CASES: tuple[tuple[str, int | None], ...] = (
-    ("imu.dropout@{T}:0.5", 1),
-    ("wheels.stuck@{T}:0.5", None),
+    *CASES,
     # the yaw controller needs the lateral estimate: no yaw input from T on, the differential action alone; the
     # torque observer goes on with its no-lateral-input reference
     ("node.kill@{T}:lateral_estimator", 1),
-    # a second, token-less publisher (the launcher's foreign_publisher process): rejected by the plant, no fallback
-    ("foreign.command@{T}:0.5", None),
     # the integrator killed: no command from T on; the plant's inverters go to zero torque at once (their command
     # timeout, edtsc_plant.command_timeout), and no fallback level of the (dead) integrator applies
     ("node.kill@{T}:integrator", None),
