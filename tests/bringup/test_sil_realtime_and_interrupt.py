@@ -95,9 +95,12 @@ def test_a_bad_parameter_stops_the_node_with_one_line_naming_the_key() -> None:
 
 def test_ctrl_c_stops_every_process_and_leaves_a_readable_bag(tmp_path: Path) -> None:
     out = tmp_path / "interrupted"
+    # SIGINT back to its default in the child, as in a terminal: a suite started as a background job of a
+    # non-interactive shell (`make test &`) inherits SIGINT ignored, and so would the run (it then went to its end)
     process = subprocess.Popen(
         [sys.executable, "-m", "edtsc_bringup.cli", "sim", "--scenario", "track", "--mode", "fis",
-         "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+         "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     # wait until the run proper is under way: the recorder's MCAP file grows once its first 1 MB chunk of
     # messages is flushed (a SIGINT before any message would leave a readable but empty bag, a weaker check)
     deadline = time.monotonic() + 120
