@@ -318,7 +318,12 @@ class PlantNode(StepNode):
         if self._timeout.report_due(step):
             level, message, values = self._timeout.status()
             self._last_stamp = step_stamp_ns(step)
-            (self.get_logger().error if level == 2 else self.get_logger().warning)(message)
+            # two call sites: rclpy's logger fixes the severity of each call site at its first call and raises
+            # if it changes (ValueError), which ended a realtime run whose timeout ERROR was followed by a WARN
+            if level == 2:
+                self.get_logger().error(message)
+            else:
+                self.get_logger().warning(message)
             self.publish_extra_status(TIMEOUT_STATUS, level, message, values)
 
     def _report_foreign_commands(self) -> None:
