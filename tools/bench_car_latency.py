@@ -36,6 +36,7 @@ import rclpy
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, qos_profile_sensor_data
 
+from edtsc_bringup.api.bench import ChildCpuSampler
 from edtsc_bringup.api.graph import executable_path
 from edtsc_common import signals, topics
 from edtsc_common.bench_reference import python_reference_ns_per_op
@@ -90,11 +91,6 @@ def play(seconds: float, readers: int, stamps_file: Path) -> None:
     rclpy.shutdown()
 
 
-def _cpu_seconds(pid: int) -> float:
-    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")  # utime + stime
-
-
 def _start_stack(stack: bool, logs: Path, fifo: int | None) -> list[tuple[str, subprocess.Popen]]:
     specs = [("edtsc_bringup", "edtsc_stack")] if stack else [(s.package, s.executable) for s in core_nodes()]
     prefix = ["chrt", "--fifo", str(fifo)] if fifo else []
@@ -125,14 +121,17 @@ def record(seconds: float, stack: bool,
     stamps_file = logs / "imu_stamps.json"
     player = subprocess.Popen([sys.executable, __file__, "--play", "--seconds", str(seconds),
                                "--readers", "1" if stack else "2", "--stamps", str(stamps_file)])
-    cpu_start: dict[str, float] = {}
+    stack_names = {name for name, _ in processes}
     try:
-        while player.poll() is None:
-            executor.spin_once(timeout_sec=0.05)
-            if not cpu_start and arrivals[topics.VOLTAGE.name]:
-                time.sleep(WARM_UP)  # not spun: the readers' queues (depth 100) hold this second's answers
-                cpu_start = {name: _cpu_seconds(proc.pid) for name, proc in processes}
-        cpu = {name: _cpu_seconds(proc.pid) - cpu_start.get(name, 0.0) for name, proc in processes}
+        with ChildCpuSampler() as sampler:  # this process's children: the stack's processes and the car
+            marked = False
+            while player.poll() is None:
+                executor.spin_once(timeout_sec=0.05)
+                if not marked and arrivals[topics.VOLTAGE.name]:
+                    time.sleep(WARM_UP)  # not spun: the readers' queues (depth 100) hold this second's answers
+                    sampler.mark()
+                    marked = True
+        cpu = {name: s for name, s in sampler.cpu_seconds().items() if name in stack_names}
     finally:
         node.destroy_node()
         rclpy.shutdown()
