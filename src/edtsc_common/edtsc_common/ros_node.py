@@ -196,8 +196,8 @@ class StepNode(Node):
         self._step_publishers = {}
 
     def publish_output(self, topic_name: str, stamp: int, value: Any) -> None:
-        """Publish one value on an open step output, counted (every computed step's, and the neutral command of a
-        deactivating integrator)."""
+        """Publish one value on an open step output, counted (the neutral command of a deactivating integrator, the
+        timer's steps; a computed step's outputs are published inline in _compute_step, the same three lines)."""
         publisher, serialize = self._step_publishers[topic_name]
         publisher.publish(serialize(stamp, value))
         self.published.add(topic_name)
@@ -236,7 +236,9 @@ class StepNode(Node):
         for topic_name, value in self.compute(inputs, dt):
             if bus is not None:  # the siblings first: the chain's next node computes before this DDS send
                 bus.publish(topic_name, stamp, value)
-            self.publish_output(topic_name, stamp, value)
+            publisher, serialize = self._step_publishers[topic_name]
+            publisher.publish(serialize(stamp, value))
+            self.published.add(topic_name)
         self._steps += 1
         if self._steps % DIAGNOSTIC_PERIOD_STEPS == 0:
             self.publish_status(stamp)
