@@ -23,7 +23,14 @@ Clock modes (parameter run.clock):
   at once when run.wait_for_start is false (``ros2 run`` against your own nodes).
 - realtime: a 200 Hz wall-clock timer applies the latest command (zero torque, the
   motors' back-EMF K_b omega_m, before the first one and once it is older than ``plant.command_timeout``) and
-  reports the command's age and missed deadlines.
+  reports the command's age and missed deadlines. Its first step waits until every reader of its topics has matched
+  (the publishers are volatile: a reader matched late misses the first samples), at most REALTIME_MATCH_WAIT; the
+  launcher names the graph's readers per topic (``run.expected_readers``, "topic=count"), as the plant's own
+  discovery can lag.
+
+With a recorder (``run.recorder_flow_control``, set by the launcher) the process ends, in either mode, once the
+recorder's progress (/sim/recorded) says it holds every step, or after RECORDER_FINAL_WAIT: samples a lagging
+recorder has not read would die with the publishers.
 """
 
 from __future__ import annotations
@@ -32,6 +39,7 @@ import math
 import struct
 import sys
 import time
+from collections.abc import Sequence
 
 from diagnostic_msgs.msg import DiagnosticStatus
 from rclpy.duration import Duration
@@ -78,6 +86,19 @@ REALTIME_MATCH_WAIT = 5.0  # [s] wall clock: a realtime start waits at most this
 OUTPUTS = (topics.DRIVER, topics.WHEELS, topics.MOTOR_FEEDBACK, topics.GROUND_TRUTH, topics.STEP_TIMING)
 
 
+def _expected_readers(entries: Sequence[str]) -> dict[str, int]:
+    """``run.expected_readers`` ("topic=count" each; an empty entry is none) as topic -> count."""
+    readers: dict[str, int] = {}
+    for entry in entries:
+        if not entry:
+            continue
+        name, _, count = entry.rpartition("=")
+        if not name or not count.isdigit():
+            raise ParameterError(f"run.expected_readers: entries are 'topic=count', got {entry!r}")
+        readers[name] = int(count)
+    return readers
+
+
 class PlantNode(StepNode):
     def __init__(self) -> None:
         super().__init__("plant", inputs=(), outputs=OUTPUTS)
@@ -86,6 +107,9 @@ class PlantNode(StepNode):
         # lockstep with a recorder: never run more than RECORDER_MAX_LAG steps ahead of what it has written (its
         # progress on /sim/recorded), so a slow recorder can never overflow a queue and lose a message
         self._recorder_flow_control = self.declare_parameter("run.recorder_flow_control", False).value
+        # realtime under the launcher: topic -> the readers the graph has for it ("name=count"), which the start
+        # awaits (_readers_matched); discovery seen from here can lag the launcher's and show fewer
+        self._expected_readers = _expected_readers(self.declare_parameter("run.expected_readers", [""]).value)
         self._recorded = 0
         self._recorder_holds = 0  # times the plant waited for the recorder (diagnostics)
         self._finishing_since: float | None = None  # wall clock of the end of a run that awaits the recorder
@@ -162,7 +186,11 @@ class PlantNode(StepNode):
         self._begin()
 
     def _on_match_poll(self) -> None:
-        if self._readers_matched() or time.monotonic() >= self._match_deadline:
+        matched = self._readers_matched()
+        if matched or time.monotonic() >= self._match_deadline:
+            if not matched:
+                self.get_logger().warning(f"starting with readers unmatched after {REALTIME_MATCH_WAIT:g} s: "
+                                          f"{', '.join(self._unmatched())} (their first samples are lost to them)")
             self.destroy_timer(self._match_timer)
             self._match_timer = None
             self._begin()
@@ -172,14 +200,23 @@ class PlantNode(StepNode):
         self._publish_outputs()  # step 0; realtime then steps on the timer, lockstep on each command
 
     def _readers_matched(self) -> bool:
-        """Every per-step publisher has matched as many subscriptions as the graph shows for its topic."""
+        """Every per-step publisher has matched as many subscriptions as the graph shows for its topic (and as
+        ``run.expected_readers`` names)."""
+        return not self._unmatched()
+
+    def _unmatched(self) -> list[str]:
+        """The per-step topics whose publisher has matched fewer readers than expected ("name matched/wanted")."""
         publishers = {topics.IMU.name: self._imu, **{name: pub for name, (pub, _) in self._step_publishers.items()}}
-        return all(publisher.get_subscription_count() >= self.count_subscribers(name)
-                   for name, publisher in publishers.items())
+        unmatched = []
+        for name, publisher in publishers.items():
+            wanted = max(self.count_subscribers(name), self._expected_readers.get(name, 0))
+            if publisher.get_subscription_count() < wanted:
+                unmatched.append(f"{name} {publisher.get_subscription_count()}/{wanted}")
+        return unmatched
 
     def _finish(self, *, await_recorder: bool = False) -> None:
         """End of the run: the last messages out, the final status, /sim/done; the process ends once the samples
-        are delivered. With ``await_recorder`` (the normal end of a flow-controlled lockstep run) that is when
+        are delivered. With ``await_recorder`` (the normal end of a run with a recorder, either clock) that is when
         the recorder's progress says it holds every step (or after RECORDER_FINAL_WAIT); otherwise each
         publisher waits for its readers' acknowledgements, about one heartbeat round (0.2 s) each."""
         self._running = False
@@ -199,9 +236,13 @@ class PlantNode(StepNode):
         self._end()
 
     def _end(self, *, acknowledged: bool = False) -> None:
-        if not acknowledged:
-            for publisher in self.publishers:  # reliable delivery of the last samples before the process ends
-                publisher.wait_for_all_acked(Duration(seconds=2.0))
+        # reliable delivery of the last samples before the process ends. ``acknowledged``: the recorder's progress
+        # says it holds every step, but not that it has read /sim/done and the final status (a recorder stopped
+        # while the run ended reads its backlog in any order: it once counted every step before /sim/done, which
+        # then died with this process and left the bag without its end)
+        waited = (self._done_pub, self._diagnostics) if acknowledged else self.publishers
+        for publisher in waited:
+            publisher.wait_for_all_acked(Duration(seconds=2.0))
         if not self.done.done():
             self.done.set_result(self._sim.step_index)
 
@@ -370,6 +411,7 @@ class PlantNode(StepNode):
 
     def _on_tick(self) -> None:
         if not self._running:
+            self._end_if_recorded()  # the end of a run that awaits the recorder: its time-out (RECORDER_FINAL_WAIT)
             return
         now = time.monotonic()
         step = self._sim.step_index
@@ -387,7 +429,9 @@ class PlantNode(StepNode):
         self._apply(command, command_step, age if math.isfinite(age) else -1.0, missed)
         self._report_timeout()
         if self._ended():
-            self._finish()
+            # with a recorder, the process ends only once it holds every step: a recorder below the control path's
+            # priority (--rt-priority) or on a slow host lags, and the samples it has not read die with the writer
+            self._finish(await_recorder=self._recorder_flow_control)
             return
         self._publish_outputs()
 

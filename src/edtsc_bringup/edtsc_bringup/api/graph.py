@@ -262,8 +262,8 @@ def count_files(workdir: Path, plan: RelayPlan, faults: Sequence[FaultSpec], *, 
 
 
 def _node_arguments(executable: str, config: Config, *, workdir: Path, out: Path, plan: RelayPlan,
-                    faults: Sequence[FaultSpec]) -> list[str]:
-    """The ``--ros-args`` of one process beyond the parameter file."""
+                    faults: Sequence[FaultSpec], expected: Mapping[str, tuple[int, int]]) -> list[str]:
+    """The ``--ros-args`` of one process beyond the parameter file; ``expected``: the graph's endpoint counts."""
     lockstep = config["run.clock"].value == "lockstep"
     counts = count_files(workdir, plan, faults, lockstep=lockstep)
     args: list[str] = []
@@ -271,6 +271,10 @@ def _node_arguments(executable: str, config: Config, *, workdir: Path, out: Path
         args += ["-p", f"published_counts_file:={counts[executable]}"]
     if executable == "plant_node":
         args += ["-p", "run.wait_for_start:=true", "-p", "run.recorder_flow_control:=true"]
+        if not lockstep:  # how many readers each of its topics has: the realtime start waits until they match
+            readers = [f"{name}={expected[name][1]}" for name in by_executable("plant_node").publishes
+                       if name in expected]
+            args += ["-p", f"run.expected_readers:=[{','.join(readers)}]"]
         if lockstep and plan.withholds(T.VOLTAGE.name):  # the integrator killed: its command timeout's notices
             args += ["-p", "fault_notices:=true"]
     if executable in MANAGED_EXECUTABLES:  # the launcher drives their transitions (_bring_up)
@@ -305,6 +309,8 @@ def _node_arguments(executable: str, config: Config, *, workdir: Path, out: Path
                          "-p", f"published_counts_files:=[{','.join(str(f) for f in counts.values())}]"]
         if faults or not lockstep:  # see recorder_node: only the plant must be whole (realtime)
             args += ["-p", f"required_topics:=[{','.join(whole)}]"]
+        if not lockstep:  # the progress the realtime plant awaits at its end: its own topics, which it never skips
+            args += ["-p", f"progress_topics:=[{','.join(whole)}]"]
     node = "recorder" if executable == "recorder_node" else next(
         (spec.name for spec in GRAPH if spec.executable == executable), "")
     for name in plan.remaps(node):
@@ -346,7 +352,8 @@ def _run_graph(config: Config, *, domain_id: int, out: Path, progress: Callable[
             args = [str(path), "--ros-args"]
             if executable != RELAY_EXECUTABLE:
                 args += ["--params-file", str(params_file)]
-            args += _node_arguments(executable, config, workdir=workdir, out=out, plan=plan, faults=faults)
+            args += _node_arguments(executable, config, workdir=workdir, out=out, plan=plan, faults=faults,
+                                        expected=expected)
             logs[executable] = workdir / f"{executable}.log"
             setup = _child_setup(executable, batch=lockstep, fifo_priority=realtime_priority)
             with open(logs[executable], "wb") as log:
