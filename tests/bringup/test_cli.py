@@ -42,8 +42,6 @@ def test_help_lists_every_subcommand() -> None:
           "--out", "x"), "needs command.interface voltage"),
         (("sim", "--engine", "ros", "--set", "command.interface=current", "--fault", "node.kill@1:integrator",
           "--out", "x"), "needs command.interface voltage"),
-        (("sim", "--engine", "ros", "--clock", "realtime", "--fault", "imu.dropout@1:1", "--out", "x"),
-         "lockstep only"),
         (("sim", "--engine", "ros", "--compose", "stack", "--fault", "imu.dropout@1:1", "--out", "x"),
          "--compose none"),
         (("sim", "--engine", "ros", "--fault", "node.kill@1:yaw_controller", "--fault", "node.kill@2:slip_controller",

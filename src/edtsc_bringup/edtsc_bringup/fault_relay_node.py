@@ -11,8 +11,16 @@ message withheld it publishes a notice (fault_wire module docstring) so that loc
 per step (ticked by the plant's driver input); at the kill step the relay asks the launcher for the SIGKILL
 (latched :data:`~edtsc_common.fault_wire.KILL_TOPIC`).
 
-Parameters: ``faults`` (string array of specs), ``seed`` (run.seed), ``report_file`` (YAML written on each change
-of the lost counts: ``edtsc.fault_lost``, which the recorder adds to the bag's metadata), ``published_counts_file``
+QoS (parameter ``qos.profile``, the run's): in lockstep every endpoint has the lossless step profile, as the nodes
+it stands between. In a realtime run (``car``) it reads through deep reliable volatile queues, which match both
+the plant's lossless publishers and the killed node's volatile ones (the integrator's command, reliable with a
+deadline), and it publishes each contract topic with the profile of its role (edtsc_common.qos), as the node it
+stands in for would: the plant's command subscription requests a deadline that only such a publisher offers.
+In realtime the relayed topics take one more hop (not measured).
+
+Parameters: ``faults`` (string array of specs), ``seed`` (run.seed), ``qos.profile``, ``report_file`` (YAML
+written on each change of the lost counts: ``edtsc.fault_lost``, which the recorder adds to the bag's metadata),
+``published_counts_file``
 (the killed node's outputs it published, written when it ends: edtsc_common.published_counts).
 """
 
@@ -35,6 +43,7 @@ from edtsc_common.errors import FaultSpecError
 from edtsc_common.fault_wire import KILL_TOPIC, NOTICE_TOPIC, encode_notice, raw_topic, relay_plan, unpublished_closure
 from edtsc_common.faults import FaultStage, parse_fault
 from edtsc_common.published_counts import PublishedCounts
+from edtsc_common.qos import ANY_PROFILE_LOSSLESS_QOS, profile_of, publisher_qos
 from edtsc_common.ros_node import LATCHED_QOS, STEP_QOS, message_class, run_node
 from edtsc_common.run import CONTROL_PERIOD, STEP_NS
 
@@ -48,6 +57,8 @@ class FaultRelayNode(Node):
         super().__init__("fault_relay")
         specs = list(self.declare_parameter("faults", [""]).value)
         seed = int(self.declare_parameter("seed", 1).value)
+        self._profile = profile_of({"qos.profile": self.declare_parameter("qos.profile", "lockstep").value})
+        self._read_qos = STEP_QOS if self._profile == "lockstep" else ANY_PROFILE_LOSSLESS_QOS
         self._report_file = self.declare_parameter("report_file", "").value
         # what the recorder records from the relay: the killed node's outputs (edtsc_common.published_counts)
         self._counts_file = self.declare_parameter("published_counts_file", "").value
@@ -70,10 +81,12 @@ class FaultRelayNode(Node):
         if self._plan.killed and topics.DRIVER.name not in self._plan.plant_topics:
             deserializer = FastDeserializer(topics.DRIVER)
             self.create_subscription(message_class(topics.DRIVER.msgtype), topics.DRIVER.name,
-                                     lambda raw: self._tick(deserializer.deserialize(raw)[0]), STEP_QOS, raw=True)
+                                     lambda raw: self._tick(deserializer.deserialize(raw)[0]), self._read_qos,
+                                     raw=True)
 
     def _relay(self, topic, handler) -> None:
-        publisher = self.create_publisher(message_class(topic.msgtype), topic.name, STEP_QOS)
+        publisher = self.create_publisher(message_class(topic.msgtype), topic.name,
+                                          STEP_QOS if self._profile == "lockstep" else publisher_qos(topic.name, "car"))
         serialize = FastSerializer(topic).serialize
         deserializer = FastDeserializer(topic)
 
@@ -89,7 +102,8 @@ class FaultRelayNode(Node):
             newest[0] = stamp
             handler(topic.name, publisher, serialize, raw, stamp, value)
 
-        self.create_subscription(message_class(topic.msgtype), raw_topic(topic.name), callback, STEP_QOS, raw=True)
+        self.create_subscription(message_class(topic.msgtype), raw_topic(topic.name), callback, self._read_qos,
+                                 raw=True)
 
     def _on_plant_message(self, name: str, publisher, serialize, raw: bytes, stamp: int, value: Any) -> None:
         step = stamp // STEP_NS

@@ -205,10 +205,12 @@ class PlantNode(StepNode):
         return not self._unmatched()
 
     def _unmatched(self) -> list[str]:
-        """The per-step topics whose publisher has matched fewer readers than expected ("name matched/wanted")."""
-        publishers = {topics.IMU.name: self._imu, **{name: pub for name, (pub, _) in self._step_publishers.items()}}
+        """The per-step topics whose publisher has matched fewer readers than expected ("name matched/wanted");
+        each by the name it writes (a faulted topic's is remapped to the fault relay's input)."""
+        publishers = [self._imu, *(publisher for publisher, _ in self._step_publishers.values())]
         unmatched = []
-        for name, publisher in publishers.items():
+        for publisher in publishers:
+            name = publisher.topic_name
             wanted = max(self.count_subscribers(name), self._expected_readers.get(name, 0))
             if publisher.get_subscription_count() < wanted:
                 unmatched.append(f"{name} {publisher.get_subscription_count()}/{wanted}")

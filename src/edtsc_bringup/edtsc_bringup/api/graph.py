@@ -272,8 +272,9 @@ def _node_arguments(executable: str, config: Config, *, workdir: Path, out: Path
     if executable == "plant_node":
         args += ["-p", "run.wait_for_start:=true", "-p", "run.recorder_flow_control:=true"]
         if not lockstep:  # how many readers each of its topics has: the realtime start waits until they match
-            readers = [f"{name}={expected[name][1]}" for name in by_executable("plant_node").publishes
-                       if name in expected]
+            written = [raw_topic(name) if name in plan.plant_topics else name  # a faulted one: the relay's input
+                       for name in by_executable("plant_node").publishes]
+            readers = [f"{name}={expected[name][1]}" for name in written if name in expected]
             args += ["-p", f"run.expected_readers:=[{','.join(readers)}]"]
         if lockstep and plan.withholds(T.VOLTAGE.name):  # the integrator killed: its command timeout's notices
             args += ["-p", "fault_notices:=true"]
@@ -288,7 +289,8 @@ def _node_arguments(executable: str, config: Config, *, workdir: Path, out: Path
     if executable == RELAY_EXECUTABLE:
         relay = {"faults": [f.text for f in split_foreign(faults)[0]], "seed": int(config["run.seed"].value),
                  "report_file": str(workdir / "fault_lost.yaml"),
-                 "published_counts_file": str(counts.get(RELAY_EXECUTABLE, ""))}
+                 "published_counts_file": str(counts.get(RELAY_EXECUTABLE, "")),
+                 "qos": {"profile": sil_transport(config)["qos.profile"]}}
         (workdir / "relay.yaml").write_text(yaml.safe_dump({"/**": {"ros__parameters": relay}}))
         return ["--params-file", str(workdir / "relay.yaml")]
     if executable == "recorder_node":

@@ -46,7 +46,7 @@ def execute(config: Config, *, engine: str, out: Path, label: str | None = None,
     ``faults``: parsed ``--fault`` specs (edtsc_common.faults); ``realtime_priority``: run_graph's."""
     if out.exists():
         raise ParameterError(f"--out {out}: already exists")
-    check_faults(faults, engine, compose=compose, clock=config["run.clock"].value,
+    check_faults(faults, engine, compose=compose,
                  interface=config["command.interface"].value)
     show = None if quiet else progress_printer(label or config["scenario.name"].value)
     if engine == "inprocess":
@@ -107,7 +107,7 @@ _INPROCESS_FAULTS = (*_WIRE_FAULTS, "node.kill", "foreign.command")
 _ROS_FAULTS = (*_WIRE_FAULTS, "node.kill", "foreign.command")
 
 
-def check_faults(faults, engine: str, *, compose: str = "none", clock: str = "lockstep",
+def check_faults(faults, engine: str, *, compose: str = "none",
                  interface: str = "voltage") -> None:
     """One-line error (exit 2) for a fault the chosen engine cannot inject."""
     kills = [fault for fault in faults if fault.kind == "node.kill"]
@@ -119,11 +119,6 @@ def check_faults(faults, engine: str, *, compose: str = "none", clock: str = "lo
         if engine != "inprocess" and compose != "none":
             raise FaultSpecError(f"--fault {fault.text}: the fault relay runs with the seven-process graph only "
                                  "(--compose none)")
-        if engine != "inprocess" and clock != "lockstep":
-            # tried: a realtime graph with the relay ran, but its recorder (volatile readers) missed the first
-            # 0.8 s of the plant's topics on this loaded host; not tested, so not offered
-            raise FaultSpecError(f"--fault {fault.text}: the ROS engine injects faults in lockstep only "
-                                 "(--clock lockstep)")
         if engine != "inprocess" and fault.kind == "node.kill" and fault.node == "integrator" and \
                 interface != "voltage":
             # the relay takes over the integrator's voltage-interface outputs only (fault_wire.relay_plan): the

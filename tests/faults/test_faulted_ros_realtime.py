@@ -1,0 +1,113 @@
+"""Faults in a realtime run of the seven-process ROS graph (issue 15): the fault relay on the run's QoS.
+
+A realtime run is not deterministic: how many deadlines a host misses is its speed and scheduling, and a starved
+node goes to its fallback on its own (README, "Realtime"). So these tests assert what the fault itself causes and
+what holds on any host: the relay withholds exactly the fault's messages (its lost counts), the nodes name the
+stale input and the integrator reaches its fallback inside the fault's window, no command is non-finite or outside
+the supply, and a killed integrator ends in the plant's zero torque, reported. The lockstep rows of the fault
+matrix (tests/faults/test_fault_matrix_ros.py) hold the exact, step-by-step checks.
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from edtsc_bringup.api.sim import execute, run_config
+from edtsc_bringup.bagio.reader import custom_data, read_messages
+from edtsc_common import topics
+from edtsc_common.config import load_config
+from edtsc_common.faults import parse_fault
+from edtsc_common.run import CONTROL_PERIOD, STEP_NS
+from edtsc_plant.params import load_plant_params
+
+pytestmark = pytest.mark.ros
+
+_ROOT = Path(tempfile.mkdtemp(prefix="edtsc-rt-faults-"))
+DROPOUT = "imu.dropout@1.0:0.5"
+KILL = "node.kill@1.0:integrator"
+STATUS_PERIOD = 0.2  # [s] wall clock: the nodes' input statuses on /diagnostics (README, "ROS shell")
+
+
+@functools.cache
+def realtime_run(spec: str, duration: float) -> Path:
+    config = run_config(scenario="dlc100", mode="fis", clock="realtime", duration=duration)
+    out = _ROOT / spec.replace("@", "_").replace(":", "_")
+    result = execute(config, engine="ros", out=out, quiet=True, faults=(parse_fault(spec),))
+    assert result.complete and result.steps == round(duration / CONTROL_PERIOD)
+    return result.bag
+
+
+def _statuses(bag: Path) -> list[tuple[float, str, int, str, dict[str, str]]]:
+    """(stamp [s], name, level, message, values) of every /diagnostics status in the bag."""
+    out = []
+    for stamp, array in read_messages(bag, [topics.DIAGNOSTICS.name])[topics.DIAGNOSTICS.name]:
+        for status in array.status:
+            level = int.from_bytes(status.level, "little") if isinstance(status.level, bytes) else int(status.level)
+            out.append((stamp / 1e9, status.name, level, status.message, {v.key: v.value for v in status.values}))
+    return out
+
+
+def _commands(bag: Path) -> np.ndarray:
+    return np.array([(m.left, m.right) for _, m in read_messages(bag, [topics.VOLTAGE.name])[topics.VOLTAGE.name]])
+
+
+def test_a_realtime_imu_dropout_withholds_its_window_and_the_integrator_falls_back_inside_it() -> None:
+    bag = realtime_run(DROPOUT, 3.0)
+    fault = parse_fault(DROPOUT)
+    data = custom_data(bag)
+    assert json.loads(data["edtsc.faults"]) == [DROPOUT]
+    # the relay ticks on the plant's stamps: exactly the window's steps withheld, whatever the host's speed
+    assert json.loads(data["edtsc.fault_lost"]) == {topics.IMU.name: round(fault.duration / CONTROL_PERIOD)}
+    imu = read_messages(bag, [topics.IMU.name])[topics.IMU.name]  # the bag holds what the plant published
+    assert [t for t, _ in imu] == [k * STEP_NS for k in range(600)]
+    # a node's status carries the stamp of its last step: a node the IMU triggers reports the dropout at the
+    # step before it (as the lockstep rows: from cause_step - 1)
+    window = (fault.start - CONTROL_PERIOD, fault.start + fault.duration + STATUS_PERIOD)
+    inside = [(name, level, message) for t, name, level, message, _ in _statuses(bag) if window[0] <= t <= window[1]]
+    assert any(name == "integrator/inputs" and level == 2 and "fallback level 1" in message
+               for name, level, message in inside), inside
+    for reader in ("torque_observer", "lateral_estimator", "yaw_controller"):
+        assert any(name == f"{reader}/inputs" and level == 2 and "imu" in message
+                   for name, level, message in inside), reader
+    commands = _commands(bag)
+    assert np.isfinite(commands).all()
+    assert (np.abs(commands) <= load_config().values_dict()["motor.supply_voltage"]).all()
+
+
+def test_a_realtime_integrator_kill_is_reported_and_ends_in_the_plants_zero_torque() -> None:
+    """The launcher SIGKILLs the integrator at T; the plant applies its last command until the inverters' command
+    timeout (``plant.command_timeout`` on its ROS clock), then zero torque (V = K_b omega_m) on every step to the
+    end, flagged ``plant/command_timeout`` ERROR."""
+    bag = realtime_run(KILL, 2.0)
+    kill_step = round(parse_fault(KILL).start / CONTROL_PERIOD)
+    report = json.loads(custom_data(bag)["edtsc.node_kill"])
+    assert report["node"] == "integrator" and report["step"] == kill_step and report["returncode"] == -9
+    statuses = _statuses(bag)
+    assert any(name == "launcher/node.kill" and "integrator" in message for _, name, _, message, _ in statuses)
+    assert [t for t, _ in read_messages(bag, [topics.VOLTAGE.name])[topics.VOLTAGE.name]][-1] < kill_step * STEP_NS
+    values = load_config().values_dict()
+    timeout_steps = round(values["plant.command_timeout"] / CONTROL_PERIOD)
+    timeouts = [(level, v) for _, name, level, _, v in statuses if name == "plant/command_timeout"]
+    assert timeouts and all(level == 2 for level, _ in timeouts)
+    final = timeouts[-1][1]
+    first_lost, steps = int(final["first_lost_step"]), 400
+    # the timeout is wall time: a plant slower than real time reaches it in fewer steps, never in more (+2: the
+    # timer's phase against the last command's arrival)
+    assert kill_step <= first_lost <= kill_step + timeout_steps + 2
+    assert int(final["lost_commands"]) == steps - first_lost and int(final["last_lost_step"]) == steps - 1
+    # zero torque, physically: once the last command's current has decayed (5 L/R), the current stays inside the
+    # zero-order hold's error K_b max|d omega_m| / R (0 V at 100 km/h would ask more than the inverter's limit)
+    motor = load_plant_params(values).motor
+    truth = [m for _, m in read_messages(bag, [topics.GROUND_TRUTH.name])[topics.GROUND_TRUTH.name]]
+    omega_m = np.array([t.motor_speed for t in truth])
+    current = np.abs(np.array([t.motor_current for t in truth]))
+    settle = first_lost + int(np.ceil(5 * motor.inductance / motor.resistance / CONTROL_PERIOD))
+    bound = motor.back_emf_mechanical * np.abs(np.diff(omega_m[settle - 1:], axis=0)).max() / motor.resistance
+    assert current[settle:].max() <= bound
+    assert (motor.back_emf_mechanical * omega_m[first_lost:] / motor.resistance).min() > motor.max_current
