@@ -45,6 +45,7 @@ from edtsc_common.health import OK, input_health
 from edtsc_common.local_bus import LocalBus
 from edtsc_common.node_specs import NodeSpec, by_name
 from edtsc_common.retune import retune
+from edtsc_common.ros_clock import RosClockNs
 from edtsc_common.ros_node import StepNode, run_node
 from edtsc_common.ros_params import declare_core_parameters
 from edtsc_common.run import CONTROL_PERIOD, STEP_NS
@@ -80,6 +81,7 @@ class CoreNode(LifecycleNodeMixin, StepNode):
         self._trigger_stamp = -1
         self._stamp_clock = True
         self._sim_now = -1
+        self._ros_now = RosClockNs(self).now  # the watchdogs' clock off the stamps (edtsc_common.ros_clock)
         autostart = self.declare_parameter("autostart", True).value
         # the SIL launcher's, with a fault relay in a lockstep run (edtsc_common.fault_wire): steps resolve on its
         # notices of withheld messages; fixed at start-up, off by default (a car has no relay)
@@ -173,7 +175,7 @@ class CoreNode(LifecycleNodeMixin, StepNode):
             self._period_timer = self.create_timer(CONTROL_PERIOD, self._period_step)
 
     def _watch_now(self) -> int:
-        return max(self._sim_now, 0) if self._stamp_clock else self.get_clock().now().nanoseconds
+        return max(self._sim_now, 0) if self._stamp_clock else self._ros_now()
 
     def receive(self, name: str, stamp: int, value: Any) -> None:
         if self._stamp_clock and stamp > self._sim_now:

@@ -54,6 +54,7 @@ from edtsc_common.errors import ParameterError
 from edtsc_common.fault_wire import NOTICE_TOPIC, decode_notice
 from edtsc_common.latency import LatencyHistogram
 from edtsc_common.qos import profile_of, subscription_qos
+from edtsc_common.ros_clock import RosClockNs
 from edtsc_common.ros_node import (
     DIAGNOSTIC_PERIOD_STEPS,
     LATCHED_QOS,
@@ -138,6 +139,7 @@ class PlantNode(StepNode):
         self._background = BackgroundPublisher()  # the recorder-only topics: clock, ground truth, step timing
         # realtime: (command, its step, arrival [s] monotonic, arrival [ns] on the ROS clock)
         self._latest: tuple[MotorVoltage, int, float, int] | None = None
+        self._ros_now = RosClockNs(self).now  # the command timeout's clock, read twice a step (edtsc_common.ros_clock)
         self._missed = 0
         self._latency = LatencyHistogram()  # realtime: command arrival - its sensors' publish (status_values)
         self._running = False
@@ -318,7 +320,7 @@ class PlantNode(StepNode):
             arrival = time.monotonic()
             if self._running and stamp == step_stamp_ns(self._sim.step_index):  # answers the sensors just sent
                 self._latency.add(arrival - self._published_at)
-            self._latest = (command, stamp // STEP_NS, arrival, self.get_clock().now().nanoseconds)
+            self._latest = (command, stamp // STEP_NS, arrival, self._ros_now())
             return
         if not self._running or stamp != step_stamp_ns(self._sim.step_index):
             return  # not the command of the step being waited for (a late duplicate)
@@ -419,7 +421,7 @@ class PlantNode(StepNode):
         step = self._sim.step_index
         if self._latest is None:  # nothing has started yet: zero torque, not a lost command
             command, command_step, age = self._sim.zero_torque_command(), -1, math.inf
-        elif self._timeout.expired(self.get_clock().now().nanoseconds, self._latest[3]):
+        elif self._timeout.expired(self._ros_now(), self._latest[3]):
             self._timeout.lose(step)  # the inverters' command timeout (module docstring)
             command, command_step, age = safe_command(self._sim, self._interface), -1, math.inf
         else:
