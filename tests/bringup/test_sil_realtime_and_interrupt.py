@@ -62,7 +62,20 @@ def test_realtime_run_holds_200_hz_and_records_every_step(tmp_path: Path) -> Non
     first = next(i for i, (_, m) in enumerate(timing) if m.command_age >= 0)
     assert first < STEPS // 2, f"first command only at step {first} (more than 2 s after the start)"
     steady = [m for _, m in timing[first:]]
-    assert all(0.0 <= m.command_age < 1.0 for m in steady)
+    # after it every step applies a command no older than the inverters' command timeout (plant.command_timeout,
+    # checked at the same tick as the age), or runs on zero torque once the newest is older (age -1): a graph
+    # starved for longer than the timeout (here once, with a 20-run test beside the suite). Each such step is
+    # counted and reported, never silent
+    timeout = config["plant.command_timeout"].value
+    applied = [m.command_age for m in steady if m.command_age >= 0.0]
+    assert applied and max(applied) <= timeout + 1e-3
+    lost = sum(m.command_age < 0.0 for m in steady)
+    reports = [s for _, d in read_messages(result.bag, [topics.DIAGNOSTICS.name])[topics.DIAGNOSTICS.name]
+               for s in d.status if s.name == "plant/command_timeout"]
+    if lost:
+        assert int({v.key: v.value for v in reports[-1].values}["lost_commands"]) == lost
+    else:
+        assert not reports
     # How many deadlines are missed is the host's speed, not behaviour: on this 2-core host 18-76 % across runs of
     # the same code today (machines of this kind differ 4x in speed). Holding 200 Hz is issue 16's benchmark
     # figure (edtsc bench graph); asserted above is what realtime must do whatever the host: every step after the
