@@ -70,7 +70,10 @@ def test_a_realtime_imu_dropout_withholds_its_window_and_the_integrator_falls_ba
     # step before it (as the lockstep rows: from cause_step - 1)
     window = (fault.start - CONTROL_PERIOD, fault.start + fault.duration + STATUS_PERIOD)
     inside = [(name, level, message) for t, name, level, message, _ in _statuses(bag) if window[0] <= t <= window[1]]
-    assert any(name == "integrator/inputs" and level == 2 and "fallback level 1" in message
+    # level 1 is the dropout's own; a host starved at the same time may also find the driver input stale (level 2,
+    # the stricter one): either is the integrator out of normal inside the window
+    assert any(name == "integrator/inputs" and level == 2 and ("fallback level 1" in message
+                                                               or "fallback level 2" in message)
                for name, level, message in inside), inside
     for reader in ("torque_observer", "lateral_estimator", "yaw_controller"):
         assert any(name == f"{reader}/inputs" and level == 2 and "imu" in message
