@@ -24,6 +24,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from zero_torque import assert_zero_torque_from
 
 from edtsc_bringup.api.fault_matrix import run_case
 from edtsc_bringup.api.fault_matrix_ros import ros_fault_cases, run_ros_case
@@ -207,15 +208,9 @@ def test_killing_the_integrator_leaves_the_car_on_zero_torque(scenario: str, spe
     assert timeouts[0][:2] == (kill_step, 2) and topics.VOLTAGE.name in timeouts[0][2]
     assert all(lv == 2 for _, lv, _ in timeouts)
     motor = load_plant_params(run_config(scenario=scenario, mode="fis", clock="lockstep").values_dict()).motor
-    truth = [m for _, m in read_messages(bag, [topics.GROUND_TRUTH.name])[topics.GROUND_TRUTH.name]]
-    omega_m = np.array([t.motor_speed for t in truth])
-    current = np.abs(np.array([t.motor_current for t in truth]))
-    settle = kill_step + int(np.ceil(5 * motor.inductance / motor.resistance / CONTROL_PERIOD))
-    bound = motor.back_emf_mechanical * np.abs(np.diff(omega_m[settle - 1:], axis=0)).max() / motor.resistance
-    assert current[settle:].max() <= bound
+    omega_m = assert_zero_torque_from(bag, kill_step, motor)
     expected = motor.back_emf_mechanical * omega_m[kill_step:]  # the applied command: the back-EMF itself
     np.testing.assert_allclose(run.commands[kill_step:], expected, rtol=1e-12)
-    assert (motor.back_emf_mechanical * omega_m[kill_step:] / motor.resistance).min() > motor.max_current
 
 
 KILL = ("dlc100", next(spec for spec, _ in ros_fault_cases("dlc100") if spec.endswith(":lateral_estimator")))

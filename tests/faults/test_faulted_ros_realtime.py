@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from zero_torque import assert_zero_torque_from
 
 from edtsc_bringup.api.sim import execute, run_config
 from edtsc_bringup.bagio.reader import custom_data, read_messages
@@ -106,13 +107,4 @@ def test_a_realtime_integrator_kill_is_reported_and_ends_in_the_plants_zero_torq
     assert int(final["last_lost_step"]) == steps - 1 and int(final["lost_commands"]) >= steps - first_lost
     timing = [m for _, m in read_messages(bag, [topics.STEP_TIMING.name])[topics.STEP_TIMING.name]]
     assert all(m.command_age < 0.0 for m in timing[first_lost:])  # every one of them on zero torque
-    # zero torque, physically: once the last command's current has decayed (5 L/R), the current stays inside the
-    # zero-order hold's error K_b max|d omega_m| / R (0 V at 100 km/h would ask more than the inverter's limit)
-    motor = load_plant_params(values).motor
-    truth = [m for _, m in read_messages(bag, [topics.GROUND_TRUTH.name])[topics.GROUND_TRUTH.name]]
-    omega_m = np.array([t.motor_speed for t in truth])
-    current = np.abs(np.array([t.motor_current for t in truth]))
-    settle = first_lost + int(np.ceil(5 * motor.inductance / motor.resistance / CONTROL_PERIOD))
-    bound = motor.back_emf_mechanical * np.abs(np.diff(omega_m[settle - 1:], axis=0)).max() / motor.resistance
-    assert current[settle:].max() <= bound
-    assert (motor.back_emf_mechanical * omega_m[first_lost:] / motor.resistance).min() > motor.max_current
+    assert_zero_torque_from(bag, first_lost, load_plant_params(values).motor)  # physically (zero_torque.py)

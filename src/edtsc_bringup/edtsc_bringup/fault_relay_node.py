@@ -86,7 +86,7 @@ class FaultRelayNode(Node):
 
     def _relay(self, topic, handler) -> None:
         publisher = self.create_publisher(message_class(topic.msgtype), topic.name,
-                                          STEP_QOS if self._profile == "lockstep" else publisher_qos(topic.name, "car"))
+                                          publisher_qos(topic.name, self._profile))  # lockstep: STEP_QOS itself
         serialize = FastSerializer(topic).serialize
         deserializer = FastDeserializer(topic)
 

@@ -342,11 +342,7 @@ def _run_graph(config: Config, *, domain_id: int, out: Path, progress: Callable[
     processes: dict[str, subprocess.Popen] = {}
     logs: dict[str, Path] = {}
     started = time.perf_counter()
-    expected = expected_endpoints(config.values_dict(), compose)
-    if plan.active:
-        expected = relayed_endpoints(expected, plan, notices=lockstep)
-    if foreign is not None:
-        expected = foreign_endpoints(expected)
+    expected = _run_endpoints(config, compose, plan, foreign=foreign is not None, lockstep=lockstep)
     killer = _Killer(plan, workdir / "node_kill.yaml") if plan.killed else None
     counted = count_files(workdir, plan, faults, lockstep=lockstep)  # the publishers that report their counts
     try:
@@ -355,16 +351,10 @@ def _run_graph(config: Config, *, domain_id: int, out: Path, progress: Callable[
             if executable != RELAY_EXECUTABLE:
                 args += ["--params-file", str(params_file)]
             args += _node_arguments(executable, config, workdir=workdir, out=out, plan=plan, faults=faults,
-                                        expected=expected)
+                                    expected=expected)
             logs[executable] = workdir / f"{executable}.log"
-            setup = _child_setup(executable, batch=lockstep, fifo_priority=realtime_priority)
-            with open(logs[executable], "wb") as log:
-                try:
-                    processes[executable] = subprocess.Popen(args, env=env, stdout=log, stderr=subprocess.STDOUT,
-                                                             start_new_session=True, preexec_fn=setup)
-                except subprocess.SubprocessError as exc:  # the child's setup raised: SCHED_FIFO refused
-                    raise GraphError(f"--rt-priority {realtime_priority}: SCHED_FIFO refused for {executable} "
-                                     f"(needs root, CAP_SYS_NICE or an rtprio limit >= it): {exc}") from exc
+            processes[executable] = _start_process(executable, args, env=env, log=logs[executable], lockstep=lockstep,
+                                                   realtime_priority=realtime_priority)
         steps, run_wall = _supervise(processes, logs, domain_id=domain_id, progress=progress,
                                      match_timeout=match_timeout, end_timeout=end_timeout, expected=expected,
                                      killer=killer, counted=tuple(counted))
@@ -381,6 +371,29 @@ def _run_graph(config: Config, *, domain_id: int, out: Path, progress: Callable[
     # discovery (a few seconds for seven Python processes) are not part of the simulation
     return RunResult(bag=out, steps=steps, sim_time=steps * CONTROL_PERIOD, wall_time=run_wall, complete=True,
                      setup_time=time.perf_counter() - started - run_wall)
+
+
+def _run_endpoints(config: Config, compose: str, plan: RelayPlan, *, foreign: bool, lockstep: bool,
+                   ) -> dict[str, tuple[int, int]]:
+    """Topic -> (publishers, subscriptions) of this run's graph: the nodes', with the fault relay of ``plan`` and
+    the foreign publisher when they run."""
+    expected = expected_endpoints(config.values_dict(), compose)
+    if plan.active:
+        expected = relayed_endpoints(expected, plan, notices=lockstep)
+    return foreign_endpoints(expected) if foreign else expected
+
+
+def _start_process(executable: str, args: list[str], *, env, log: Path, lockstep: bool,
+                   realtime_priority: int) -> subprocess.Popen:
+    """One node process in its own session, its output to ``log``, scheduled by :func:`_child_setup`."""
+    setup = _child_setup(executable, batch=lockstep, fifo_priority=realtime_priority)
+    with open(log, "wb") as out:
+        try:
+            return subprocess.Popen(args, env=env, stdout=out, stderr=subprocess.STDOUT, start_new_session=True,
+                                    preexec_fn=setup)
+        except subprocess.SubprocessError as exc:  # the child's setup raised: SCHED_FIFO refused
+            raise GraphError(f"--rt-priority {realtime_priority}: SCHED_FIFO refused for {executable} "
+                             f"(needs root, CAP_SYS_NICE or an rtprio limit >= it): {exc}") from exc
 
 
 def _supervise(processes, logs, *, domain_id, progress, match_timeout, end_timeout, expected,
