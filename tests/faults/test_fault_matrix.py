@@ -22,6 +22,7 @@ import pytest
 from gate_oracle import audit, gate_inputs
 
 from edtsc_bringup.api.fault_matrix import fault_cases, run_case
+from edtsc_bringup.bagio.reader import read_messages
 from edtsc_common import topics
 from edtsc_common.config import load_config
 from edtsc_common.faults import parse_fault
@@ -82,6 +83,14 @@ def test_the_fallback_is_reached_within_two_periods_and_recovers_by_the_rule(sce
     assert run.levels[run.cause_step - 1] == 0  # not before its cause
     assert run.recovery_violations() == []
     assert run.recovered  # the fault ends: back to NORMAL (through RECOVERY's slew)
+
+
+@pytest.mark.parametrize(("scenario", "spec", "level"), _params())
+def test_every_steps_fallback_level_is_on_the_wire(scenario: str, spec: str, level: int | None) -> None:
+    """/control/fis ``fallback_level``: per step, the level of the integrator's own fallback chain."""
+    run = case(scenario, spec)
+    fis = read_messages(run.bag, [topics.FIS.name])[topics.FIS.name]
+    assert [message.fallback_level for _, message in fis] == run.levels.tolist()
 
 
 @pytest.mark.parametrize(("scenario", "spec", "level"), _params())

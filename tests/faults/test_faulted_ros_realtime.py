@@ -3,9 +3,10 @@
 A realtime run is not deterministic: how many deadlines a host misses is its speed and scheduling, and a starved
 node goes to its fallback on its own (README, "Realtime"). So these tests assert what the fault itself causes and
 what holds on any host: the relay withholds exactly the fault's messages (its lost counts), the nodes name the
-stale input and the integrator reaches its fallback inside the fault's window, no command is non-finite or outside
-the supply, and a killed integrator ends in the plant's zero torque, reported. The lockstep rows of the fault
-matrix (tests/faults/test_fault_matrix_ros.py) hold the exact, step-by-step checks.
+stale input, the integrator's level on each /control/fis (``fallback_level``) reaches its fallback within two of its
+control periods and holds it through the window, no command is non-finite or outside the supply, and a killed
+integrator ends in the plant's zero torque, reported. The lockstep rows of the fault matrix
+(tests/faults/test_fault_matrix_ros.py) hold the exact, step-by-step checks, the recovery's timing among them.
 """
 
 from __future__ import annotations
@@ -82,6 +83,41 @@ def test_a_realtime_imu_dropout_withholds_its_window_and_the_integrator_falls_ba
     commands = _commands(bag)
     assert np.isfinite(commands).all()
     assert (np.abs(commands) <= load_config().values_dict()["motor.supply_voltage"]).all()
+
+
+def _window_levels(bag: Path, last_sample: int) -> list[int]:
+    """The fallback levels of the integrator's steps after its step on the IMU sample stamped ``last_sample`` [ns],
+    the last before the dropout, up to its first step on a later sample (/control/fis, in publication order).
+
+    In realtime the integrator publishes every control period: on the yaw controller's output (a synchronised
+    step, stamped as its IMU sample) or, once none came for 1.5 periods, on its period timer, stamped as the newest
+    sample it has (edtsc_common.core_node). So inside an IMU dropout every step is a timer step stamped
+    ``last_sample``, one per period of the integrator's own clock: the n-th of them is its n-th period without
+    the sample."""
+    fis = [(stamp, m.fallback_level) for stamp, m in read_messages(bag, [topics.FIS.name])[topics.FIS.name]]
+    stamps = [stamp for stamp, _ in fis]
+    first = stamps.index(last_sample)
+    after = fis[first + 1:]
+    end = next((i for i, (stamp, _) in enumerate(after) if stamp > last_sample), len(after))
+    return [level for _, level in after[:end]]
+
+
+def test_a_realtime_imu_dropout_reaches_the_fallback_within_two_periods_and_holds_it_through_the_window() -> None:
+    """Issue 15's "each level reached within 2 control periods of its cause", step by step in realtime: the first
+    or second period that misses the IMU sample is at level 1 (a starved host may find the driver input stale too:
+    level 2, the stricter one), and no later one inside the window is back at NORMAL. Counted in the integrator's
+    own periods, so that it holds on any host (a starved node misses periods of its own; README, "Realtime"; how
+    many periods the window spans is the host's: the plant's steps run late on a starved one)."""
+    bag = realtime_run(DROPOUT, 3.0)
+    fault = parse_fault(DROPOUT)
+    last_sample = (round(fault.start / CONTROL_PERIOD) - 1) * STEP_NS
+    levels = _window_levels(bag, last_sample)
+    assert len(levels) >= 2, levels
+    falling_back = [level in (1, 2) for level in levels]
+    assert any(falling_back[:2]), levels[:4]
+    # never back to NORMAL while the IMU is missing. RECOVERY (3) may appear: toward the differential action, when a
+    # level-2 cause of a starved host (the driver input late) clears while the IMU's level-1 cause remains
+    assert 0 not in levels[falling_back.index(True):], levels
 
 
 def test_a_realtime_integrator_kill_is_reported_and_ends_in_the_plants_zero_torque() -> None:

@@ -35,6 +35,7 @@ from std_msgs.msg import UInt64
 from edtsc_bringup.bagio import BagRecorder, cdr_stamp_ns
 from edtsc_common import topics
 from edtsc_common.errors import ParameterError
+from edtsc_common.node_specs import by_name
 from edtsc_common.published_counts import merge
 from edtsc_common.qos import ANY_PROFILE_LOSSLESS_QOS
 from edtsc_common.ros_node import LATCHED_QOS, STEP_QOS, message_class, run_node
@@ -44,6 +45,11 @@ __all__ = ["RecentMessages", "RecorderNode", "main"]
 POLL_PERIOD = 0.01  # [s] between two drains of the readers: 2-5 steps of a lockstep run, 2 of a realtime one
 FINAL_DIAGNOSTICS_GRACE = 0.2  # [s] of polling after the last step arrived, for the nodes' final statuses
 COUNTS_TIMEOUT = 20.0  # [s] wall clock after the last step arrived, for the publishers' count files
+# the topics whose re-sends are dropped: the plant's, the only publisher that re-sends (step 0, lockstep). Not the
+# others: in realtime the integrator's period timer publishes one step per control period with the stamp of the
+# newest sample it has, and inside a sensor dropout those steps can be byte-identical (/control/fis at level 1),
+# yet each is a command period of its own that the bag must hold
+RESENT_TOPICS = frozenset(t.name for t in by_name("plant").outputs)
 
 
 class RecentMessages:
@@ -119,7 +125,7 @@ class RecorderNode(Node):
 
     def _writer_for(self, name: str):
         bag = self._bag
-        seen = RecentMessages() if topics.BY_NAME[name].per_step else None
+        seen = RecentMessages() if name in RESENT_TOPICS else None
 
         def write(raw: bytes) -> None:
             self._delivered += 1

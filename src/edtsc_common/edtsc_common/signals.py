@@ -116,6 +116,7 @@ class FisOutput:
     input_slip_ratio_left: float  # [-] normalised
     input_slip_ratio_right: float
     gate_limits: int = 0  # [-] bit set of FisOutput.GATE_* (edtsc_control.command_gate.GateFlags.bits)
+    fallback_level: int = 0  # [-] FisOutput.LEVEL_* (edtsc_control.fallback.FallbackLevel) of the step
 
 
 @dataclass(slots=True)

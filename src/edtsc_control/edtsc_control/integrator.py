@@ -101,7 +101,8 @@ as None was not received this step: its last value is held until the watchdog ca
 never reach the plant; steps with a non-finite input are counted in :attr:`rejected_inputs`.
 The FisOutput carries the normalised FIS inputs in every mode (zero below ``fis.min_speed``; in mode ``fis`` the
 yaw input is the shaped e_FIS, elsewhere gamma_err) and the correction factors actually applied (0 outside ``fis``
-mode, and 0 while the fallback chain is not at level NORMAL) and the gate's ``gate_limits`` bits.
+mode, and 0 while the fallback chain is not at level NORMAL), the gate's ``gate_limits`` bits and the fallback
+chain's level of the step (``fallback_level``, FallbackLevel), so that every command's level is on the wire.
 """
 
 from __future__ import annotations
@@ -437,6 +438,7 @@ class VoltageIntegrator:
                                          differential=differential, neutral=neutral)
         if fis is None or self.fallback.level != FallbackLevel.NORMAL:
             fis = FisOutput(0.0, 0.0, 0.0, 0.0, 0.0)
+        fis.fallback_level = int(self.fallback.level)
         supply = self._supply
         self.last_command = MotorVoltage(left=clamp(left, -supply, supply), right=clamp(right, -supply, supply),
                                          run_token=self.run_token)
