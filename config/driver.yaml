@@ -6,6 +6,15 @@ driver:
   preview_distance_min: {value: 3.0, unit: m, source: "at low speed (launch, 7 m hairpin) the preview shrinks to about twice the wheelbase, not to zero"}
   preview_distance_max: {value: 30.0, unit: m, source: "0.8 s at 100 km/h is 22 m; 30 m caps it with margin"}
   feedforward_time: {value: 0.15, unit: s, source: "the curvature feed-forward reads the path v T_ff ahead to cover the lags between steering demand and path curvature: neuromuscular 0.1 s plus the car's yaw/lateral response, about 0.15 s for a FS car"}
+  feedforward_adaptation: {value: fixed, unit: "-", source: "fixed: the lead is feedforward_time for the whole run (the project's driver until 2026-12-17, every baseline measured with it); adaptive: the driver learns the lag from its curvature demand to the CG's path curvature online and reads the path that far ahead (driver_lead.py, docs/CONTROL_DESIGN.md section 11). Paper gap: section V-A's 'adaptive driver model' gives no equations"}
+  feedforward_max_lag: {value: 0.3, unit: s, source: "the largest lag searched: neuromuscular 0.1 s plus a yaw/lateral response of at most 0.2 s (the plant's identified yaw lag is below 0.1 s, CONTROL_DESIGN section 2); 61 lags of 5 ms"}
+  feedforward_lag_memory: {value: 2.0, unit: s, source: "exponential memory of the cross-correlation: one lane change (1.2-3.5 s at 100 and 40 km/h) fills it, so the lag of the car as it is now, not of the last lap, is estimated"}
+  feedforward_lead_offset: {value: 0.0, unit: s, source: "T_0, the fixed part added to the estimated lag: 0, the theory's value for a pure delay (reading the path exactly the lag ahead cancels it)"}
+  feedforward_time_min: {value: 0.02, unit: s, source: "lower clip of the adapted lead: a driver always anticipates a little (4 control steps)"}
+  feedforward_time_max: {value: 0.3, unit: s, source: "upper clip of the adapted lead: twice the fixed 0.15 s, the largest lag searched"}
+  feedforward_min_excitation: {value: 0.02, unit: 1/(m s), source: "RMS curvature rate over the memory below which the lag is not estimated: a lane change has 0.1-0.5 1/(m s), a straight with a few cm of correction below 0.005"}
+  feedforward_min_correlation: {value: 0.5, unit: "-", source: "normalised correlation the peak must reach: the car's curvature changes follow the demand's, not a slide's or the feedback's own"}
+  feedforward_adaptation_time_constant: {value: 0.2, unit: s, source: "tau_T: the lead follows its estimate within a fraction of a lane change, smoothly enough that the feed-forward's look-ahead point does not jump"}
   understeer_gradient: {value: 0.00127, unit: rad s^2/m, source: "the driver's initial internal model: the plant's linear understeer gradient (1/(B C)_f - 1/(B C)_r) / (mu g) = (1/21.8 - 1/29.9) / 9.81 from tyre.yaml (0.71 deg/g); adapted online from there"}
   understeer_gradient_min: {value: -0.003, unit: rad s^2/m, source: "adaptation bound: a mildly oversteering car"}
   understeer_gradient_max: {value: 0.02, unit: rad s^2/m, source: "adaptation bound: strong understeer (11 deg/g, a low-mu road); keeps the internal model sane near the limit"}

@@ -52,6 +52,7 @@ from edtsc_common.errors import ParameterError, ScenarioError
 from edtsc_common.params import ParamGroup, spec
 from edtsc_common.scalar import clamp
 from edtsc_common.signals import DriverInput
+from edtsc_plant.driver_lead import LeadAdaptationParams, LeadEstimator
 
 if TYPE_CHECKING:
     from edtsc_plant.paths import ReferencePath
@@ -67,6 +68,15 @@ class DriverParams(ParamGroup):
     preview_distance_min: float = spec("m", gt=0.0)
     preview_distance_max: float = spec("m", gt=0.0)
     feedforward_time: float = spec("s", ge=0.0)  # T_ff: the curvature feed-forward looks v T_ff ahead
+    feedforward_adaptation: str = spec("-", choices=("fixed", "adaptive"))  # adaptive: T_ff from driver_lead.py
+    feedforward_max_lag: float = spec("s", gt=0.0)  # J dt
+    feedforward_lag_memory: float = spec("s", gt=0.0)  # tau_R
+    feedforward_lead_offset: float = spec("s")  # T_0
+    feedforward_time_min: float = spec("s", ge=0.0)  # T_min
+    feedforward_time_max: float = spec("s", gt=0.0)  # T_max
+    feedforward_min_excitation: float = spec("1/(m s)", ge=0.0)  # u_min
+    feedforward_min_correlation: float = spec("-", ge=0.0, le=1.0)  # rho_min
+    feedforward_adaptation_time_constant: float = spec("s", ge=0.0)  # tau_T; 0 = the estimate at once
     understeer_gradient: float = spec("rad s^2/m")  # K_us at the start of a run
     understeer_gradient_min: float = spec("rad s^2/m")
     understeer_gradient_max: float = spec("rad s^2/m")
@@ -200,12 +210,24 @@ class Driver:
         self.lateral_error = 0.0
         self.heading_error = 0.0
         self.understeer_gradient = params.understeer_gradient
+        self.lead_estimator = self._lead_estimator(params) if params.feedforward_adaptation == "adaptive" else None
+        self.feedforward_time = params.feedforward_time  # T_ff,d [s], adapted by lead_estimator if there is one
+        self._kappa_demand = 0.0  # kappa_d [1/m] of the last preview step
         self.valid = True
         self.lifted = False
         self.override_start_time: float | None = None
         self._steer = 0.0
         self._integral = 0.0  # [m] integral of the speed error
         self._last = DriverInput(steering_angle=0.0, throttle=0.0, voltage_demand=0.0)
+
+    def _lead_estimator(self, p: DriverParams) -> LeadEstimator:
+        if p.feedforward_time_max < p.feedforward_time_min:
+            raise ParameterError("driver.feedforward_time_max: must be >= driver.feedforward_time_min")
+        return LeadEstimator(LeadAdaptationParams(
+            initial_lead=p.feedforward_time, max_lag=p.feedforward_max_lag, memory=p.feedforward_lag_memory,
+            offset=p.feedforward_lead_offset, lead_min=p.feedforward_time_min, lead_max=p.feedforward_time_max,
+            min_excitation=p.feedforward_min_excitation, min_correlation=p.feedforward_min_correlation,
+            time_constant=p.feedforward_adaptation_time_constant, min_speed=p.adaptation_min_speed), self.dt)
 
     @property
     def steering_angle(self) -> float:
@@ -261,6 +283,8 @@ class Driver:
         else:
             steer = self._preview_steering(x, y, yaw, vx, vy, yaw_rate, speed, s, lateral, path_heading)
             self._adapt(steer, speed, yaw_rate)
+            if self.lead_estimator is not None:
+                self.feedforward_time = self.lead_estimator.update(self._kappa_demand, yaw_rate, vx, vy)
         self._steer = steer
 
         throttle = self._throttle(s, vx)
@@ -294,7 +318,8 @@ class Driver:
         ex, ey = dx - lateral * s0, dy + lateral * c0  # from the foot point (x, y) - lateral * normal
         lx0, ly0 = ex * c0 + ey * s0, ey * c0 - ex * s0
         on_path = 2.0 * ly0 / (lx0 * lx0 + ly0 * ly0)
-        kappa = path.curvature(s + p.feedforward_time * speed) + pursuit - on_path
+        kappa = path.curvature(s + self.feedforward_time * speed) + pursuit - on_path
+        self._kappa_demand = kappa
         limit = p.max_steering_angle
         demand = (self.wheelbase + self.understeer_gradient * speed * speed) * kappa
         if vx > p.low_speed:
