@@ -69,14 +69,16 @@ class DriverParams(ParamGroup):
     preview_distance_max: float = spec("m", gt=0.0)
     feedforward_time: float = spec("s", ge=0.0)  # T_ff: the curvature feed-forward looks v T_ff ahead
     feedforward_adaptation: str = spec("-", choices=("fixed", "adaptive"))  # adaptive: T_ff from driver_lead.py
+    feedforward_min_lag: float = spec("s", le=0.0)  # -N dt
     feedforward_max_lag: float = spec("s", gt=0.0)  # J dt
     feedforward_lag_memory: float = spec("s", gt=0.0)  # tau_R
     feedforward_lead_offset: float = spec("s")  # T_0
     feedforward_time_min: float = spec("s", ge=0.0)  # T_min
     feedforward_time_max: float = spec("s", gt=0.0)  # T_max
-    feedforward_min_excitation: float = spec("1/(m s)", ge=0.0)  # u_min
+    feedforward_min_excitation: float = spec("rad/s", ge=0.0)  # u_min
     feedforward_min_correlation: float = spec("-", ge=0.0, le=1.0)  # rho_min
     feedforward_adaptation_time_constant: float = spec("s", ge=0.0)  # tau_T; 0 = the estimate at once
+    feedforward_retime_curvature: float = spec("1/m", ge=0.0)  # kappa_tol
     understeer_gradient: float = spec("rad s^2/m")  # K_us at the start of a run
     understeer_gradient_min: float = spec("rad s^2/m")
     understeer_gradient_max: float = spec("rad s^2/m")
@@ -212,7 +214,6 @@ class Driver:
         self.understeer_gradient = params.understeer_gradient
         self.lead_estimator = self._lead_estimator(params) if params.feedforward_adaptation == "adaptive" else None
         self.feedforward_time = params.feedforward_time  # T_ff,d [s], adapted by lead_estimator if there is one
-        self._kappa_demand = 0.0  # kappa_d [1/m] of the last preview step
         self.valid = True
         self.lifted = False
         self.override_start_time: float | None = None
@@ -224,8 +225,9 @@ class Driver:
         if p.feedforward_time_max < p.feedforward_time_min:
             raise ParameterError("driver.feedforward_time_max: must be >= driver.feedforward_time_min")
         return LeadEstimator(LeadAdaptationParams(
-            initial_lead=p.feedforward_time, max_lag=p.feedforward_max_lag, memory=p.feedforward_lag_memory,
-            offset=p.feedforward_lead_offset, lead_min=p.feedforward_time_min, lead_max=p.feedforward_time_max,
+            initial_lead=p.feedforward_time, min_lag=p.feedforward_min_lag, max_lag=p.feedforward_max_lag,
+            memory=p.feedforward_lag_memory, offset=p.feedforward_lead_offset, driver_lag=p.steering_time_constant,
+            lead_min=p.feedforward_time_min, lead_max=p.feedforward_time_max,
             min_excitation=p.feedforward_min_excitation, min_correlation=p.feedforward_min_correlation,
             time_constant=p.feedforward_adaptation_time_constant, min_speed=p.adaptation_min_speed), self.dt)
 
@@ -284,7 +286,8 @@ class Driver:
             steer = self._preview_steering(x, y, yaw, vx, vy, yaw_rate, speed, s, lateral, path_heading)
             self._adapt(steer, speed, yaw_rate)
             if self.lead_estimator is not None:
-                self.feedforward_time = self.lead_estimator.update(self._kappa_demand, yaw_rate, vx, vy)
+                self.feedforward_time = self.lead_estimator.update(steer, yaw_rate, vx, vy,
+                                                                   retime=self._may_retime(s, speed))
         self._steer = steer
 
         throttle = self._throttle(s, vx)
@@ -319,7 +322,6 @@ class Driver:
         lx0, ly0 = ex * c0 + ey * s0, ey * c0 - ex * s0
         on_path = 2.0 * ly0 / (lx0 * lx0 + ly0 * ly0)
         kappa = path.curvature(s + self.feedforward_time * speed) + pursuit - on_path
-        self._kappa_demand = kappa
         limit = p.max_steering_angle
         demand = (self.wheelbase + self.understeer_gradient * speed * speed) * kappa
         if vx > p.low_speed:
@@ -332,6 +334,15 @@ class Driver:
         max_step = p.max_steering_rate * self.dt
         step = clamp(step, -max_step, max_step)
         return clamp(self._steer + step, -limit, limit)
+
+    def _may_retime(self, s: float, speed: float) -> bool:
+        """Whether the path's curvature is constant (within driver.feedforward_retime_curvature) over every point
+        the adapted lead can read, s + v [T_min, T_max]: there a new lead leaves the feed-forward unchanged."""
+        p = self.params
+        near, far = s + p.feedforward_time_min * speed, s + p.feedforward_time_max * speed
+        curvature = self.path.curvature
+        samples = [curvature(near + (far - near) * i / 8.0) for i in range(9)]
+        return max(samples) - min(samples) <= p.feedforward_retime_curvature
 
     def _adapt(self, steer: float, speed: float, yaw_rate: float) -> None:
         p = self.params

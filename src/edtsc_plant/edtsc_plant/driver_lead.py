@@ -11,17 +11,23 @@ this estimator does so from what the driver already sees, never from the control
                             its speed, beta = atan2(v_y, v_x); the path error is the CG's, so the CG's course,
                             not the heading, is what the lead has to put on time)
   achieved curvature rate   y_k = (kappa_a,k - kappa_a,k-1) / dt               [1/(m s)]
-  running cross-correlation R_j <- lambda R_j + y_k u_k-j, j = 0 .. J          (lambda = exp(-dt / tau_R): an
+  running cross-correlation R_j <- lambda R_j + u_k-J y_k-J+j, j = 0 .. J       (lambda = exp(-dt / tau_R): an
                             exponential memory of tau_R; the rates, not the curvatures, so that only curvature
-                            changes count and steady cornering does not flatten the peak)
-  energies                  R_uu <- lambda R_uu + u_k^2,  R_yy <- lambda R_yy + y_k^2
+                            changes count and steady cornering does not flatten the peak; each demand against its
+                            whole response window at once, so that no lag is favoured for having seen more data)
+  energies                  R_uu <- lambda R_uu + u_k-J^2,  R_yy <- lambda R_yy + y_k^2
   lag                       tau_hat = dt (j* + d), j* = argmax_j R_j, d the vertex of the parabola through
                             R_j*-1, R_j*, R_j*+1 (sub-sample resolution)
   accepted when             sqrt((1 - lambda) R_uu) >= u_min (enough curvature change in the memory) and
                             R_j* / sqrt(R_uu R_yy) >= rho_min (the car's curvature does follow the demand)
   lead target               T* = clip(tau_hat + T_0, T_min, T_max)             [s] (T_0 a fixed part)
   lead                      T_ff,d <- T_ff,d + min(1, dt / tau_T) (T* - T_ff,d), from the configured
-                            ``driver.feedforward_time`` until the first accepted estimate.
+                            ``driver.feedforward_time`` until the first accepted estimate, and only in the steps
+                            the driver allows it: where the path's curvature is the same (within kappa_tol) over
+                            every read point the lead can take, v [T_min, T_max] ahead, so that re-timing never
+                            moves the feed-forward itself. A driver re-times between manoeuvres, not inside one:
+                            the lead moved inside a lane change's S-bend (measured: 0.15 -> 0.06 s within 0.5 s
+                            at 40 km/h) shifts the read point by ~1 m and produced 85 % of that run's path error.
 
 For a car whose curvature is the demand delayed by tau (kappa_a(t) = kappa_d(t - tau)), R_j peaks at j = tau / dt
 and the lead converges to tau + T_0: reading the path tau ahead then cancels the delay exactly. For a first-order
@@ -44,19 +50,24 @@ class LeadAdaptationParams:
     """The estimator's numbers (config/driver.yaml, ``driver.feedforward_*``; all in SI)."""
 
     initial_lead: float  # [s] T_ff,d before the first accepted estimate (driver.feedforward_time)
-    max_lag: float  # [s] J dt, the largest lag searched
+    min_lag: float  # [s] -N dt, the earliest lag searched (<= 0)
+    max_lag: float  # [s] J dt, the latest lag searched
     memory: float  # [s] tau_R
     offset: float  # [s] T_0
+    driver_lag: float  # [s] tau_s, the driver's own neuromuscular lag (it knows it)
     lead_min: float  # [s] T_min
     lead_max: float  # [s] T_max
-    min_excitation: float  # [1/(m s)] u_min
+    min_excitation: float  # [rad/s] u_min
     min_correlation: float  # [-] rho_min
     time_constant: float  # [s] tau_T
     min_speed: float  # [m/s] below it the course rate over the speed is ill-conditioned: no update
 
 
 class LeadEstimator:
-    """Online estimate of the curvature lag and the feed-forward lead of the driver; :meth:`update` once a step.
+    """Online estimate of the steering-to-path-curvature lag and the driver's feed-forward lead.
+
+    Call :meth:`update` once a control step; :attr:`lead` is T_ff,d [s], :attr:`lag` tau_hat [s] (None until the
+    first accepted estimate).
 
     Parameters
     ----------
@@ -67,23 +78,45 @@ class LeadEstimator:
     """
 
     def __init__(self, params: LeadAdaptationParams, dt: float) -> None:
+        if params.min_lag > 0.0 or params.max_lag <= params.min_lag:
+            raise ValueError("lead estimator: needs min_lag <= 0 < max_lag")
         self.params = params
         self.dt = float(dt)
-        self.lags = max(2, round(params.max_lag / self.dt))  # J
+        self.early = round(-params.min_lag / self.dt)  # N
+        self.late = max(2, round(params.max_lag / self.dt))  # J
         self._forget = math.exp(-self.dt / params.memory)  # lambda
         self._gain = min(1.0, self.dt / params.time_constant) if params.time_constant > 0.0 else 1.0
-        self.lead = params.initial_lead  # T_ff,d [s]
-        self.lag: float | None = None  # tau_hat [s], None until the first accepted estimate
-        self._u = [0.0] * (self.lags + 1)  # u_k-j at index (head - j) mod (J + 1): a ring buffer
+        self.lead = params.initial_lead
+        self.lag: float | None = None
+        size = self.early + self.late + 1
+        self._u = [0.0] * size  # u_k-i and y_k-i at index (head - i) mod size: ring buffers of N + J + 1
+        self._y = [0.0] * size
         self._head = 0
-        self._r = [0.0] * (self.lags + 1)  # R_j
+        self._r = [0.0] * size  # R_j at index j + N, j = -N .. J
         self._ruu = 0.0
         self._ryy = 0.0
-        self._previous: tuple[float, float, float] | None = None  # kappa_d, kappa_a, beta of the last step
+        self._previous: tuple[float, float, float] | None = None  # delta, kappa_a, beta of the last step
 
-    def update(self, demanded_curvature: float, yaw_rate: float, vx: float, vy: float) -> float:
-        """One step: the demand ``demanded_curvature`` kappa_d [1/m] of this step and the true ``yaw_rate``
-        [rad/s], ``vx``, ``vy`` [m/s] (body frame) that it acts on. Returns the lead T_ff,d [s] for the next step.
+    def update(self, steering_angle: float, yaw_rate: float, vx: float, vy: float, *,
+               retime: bool = True) -> float:
+        """One step of the estimate, and of the lead if ``retime``.
+
+        Parameters
+        ----------
+        steering_angle : float
+            delta [rad], the driver's steering output of this step.
+        yaw_rate : float
+            True yaw rate gamma [rad/s].
+        vx, vy : float
+            True CG velocity in the body frame [m/s].
+        retime : bool
+            Whether the lead may move this step (the driver allows it only where moving it does not change the
+            feed-forward: driver.py).
+
+        Returns
+        -------
+        float
+            The lead T_ff,d [s] for the next step.
         """
         speed = math.hypot(vx, vy)
         if speed < self.params.min_speed:
@@ -92,23 +125,32 @@ class LeadEstimator:
         beta = math.atan2(vy, vx)
         previous = self._previous
         if previous is None:
-            self._previous = (demanded_curvature, yaw_rate / speed, beta)
+            self._previous = (steering_angle, yaw_rate / speed, beta)
             return self.lead
         achieved = (yaw_rate + (beta - previous[2]) / self.dt) / speed  # kappa_a
-        self._previous = (demanded_curvature, achieved, beta)
-        self._correlate((demanded_curvature - previous[0]) / self.dt, (achieved - previous[1]) / self.dt)
+        self._previous = (steering_angle, achieved, beta)
+        self._correlate((steering_angle - previous[0]) / self.dt, (achieved - previous[1]) / self.dt)
         self._estimate()
+        if retime and self.lag is not None:
+            p = self.params
+            target = min(max(p.driver_lag + self.lag + p.offset, p.lead_min), p.lead_max)  # T*
+            self.lead += self._gain * (target - self.lead)
         return self.lead
 
     def _correlate(self, u: float, y: float) -> None:
-        n = self.lags + 1
-        self._head = (self._head + 1) % n
+        # the demand u_k-J against every response around it, y_k-J-N .. y_k: each demand enters all lags at once,
+        # so that no lag is favoured for having seen more of the response (at the price of estimating J dt late)
+        size = len(self._u)
+        self._head = (self._head + 1) % size
         self._u[self._head] = u
+        self._y[self._head] = y
+        first = (self._head + 1) % size  # index of k - J - N
+        u_old = self._u[(first + self.early) % size]  # u_k-J
         lam = self._forget
-        r, buf, head = self._r, self._u, self._head
-        for j in range(n):
-            r[j] = lam * r[j] + y * buf[(head - j) % n]
-        self._ruu = lam * self._ruu + u * u
+        r, ys = self._r, self._y
+        for i in range(size):
+            r[i] = lam * r[i] + u_old * ys[(first + i) % size]
+        self._ruu = lam * self._ruu + u_old * u_old
         self._ryy = lam * self._ryy + y * y
 
     def _estimate(self) -> None:
@@ -124,6 +166,4 @@ class LeadEstimator:
             curvature = r[best - 1] - 2.0 * r[best] + r[best + 1]
             if curvature < 0.0:
                 shift = 0.5 * (r[best - 1] - r[best + 1]) / curvature
-        self.lag = (best + shift) * self.dt
-        target = min(max(self.lag + p.offset, p.lead_min), p.lead_max)
-        self.lead += self._gain * (target - self.lead)
+        self.lag = (best - self.early + shift) * self.dt
