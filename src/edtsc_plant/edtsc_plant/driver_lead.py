@@ -1,26 +1,35 @@
-"""The driver's adaptive curvature feed-forward lead: the lag between the curvature it asks for and the one it gets.
+"""The driver's adaptive curvature feed-forward lead: the lag between its steering and the car's path curvature.
 
 The driver model (driver.py) reads the path's curvature v T_ff,d ahead, so that the car's path curvature, which
-lags the driver's demand, arrives on time. The best lead is that lag, and it is the car's: a car that follows its
-steering sooner (a yaw controller tracking its reference) wants less lead than the same car without it, and
-every car wants more at high speed (docs/CONTROL_DESIGN.md sections 10-11). A human driver learns it by driving;
-this estimator does so from what the driver already sees, never from the controller or its mode:
+lags the steering, arrives on time. The best lead is the whole lag from the driver's intent to the car's path:
+its own neuromuscular lag tau_s (which a driver knows: driver.steering_time_constant) plus the car's, and the car's
+part differs between cars: a car that follows its steering sooner (a yaw controller tracking its reference) wants
+less lead than the same car without it, and every car wants more at high speed (docs/CONTROL_DESIGN.md sections
+10-11). A human driver learns it by driving; this estimator does so from what the driver already sees (its own
+steering and the true motion), never from the controller or its mode:
 
-  demanded curvature rate   u_k = (kappa_d,k - kappa_d,k-1) / dt               [1/(m s)] (kappa_d: driver.py)
+  steering rate             u_k = (delta_k - delta_k-1) / dt                   [rad/s]
   achieved path curvature   kappa_a = (gamma + d beta / dt) / v                 [1/m] (the CG's course rate over
                             its speed, beta = atan2(v_y, v_x); the path error is the CG's, so the CG's course,
                             not the heading, is what the lead has to put on time)
   achieved curvature rate   y_k = (kappa_a,k - kappa_a,k-1) / dt               [1/(m s)]
-  running cross-correlation R_j <- lambda R_j + u_k-J y_k-J+j, j = 0 .. J       (lambda = exp(-dt / tau_R): an
+  running cross-correlation R_j <- lambda R_j + u_k-J y_k-J+j, j = -N .. J      (lambda = exp(-dt / tau_R): an
                             exponential memory of tau_R; the rates, not the curvatures, so that only curvature
-                            changes count and steady cornering does not flatten the peak; each demand against its
-                            whole response window at once, so that no lag is favoured for having seen more data)
-  energies                  R_uu <- lambda R_uu + u_k-J^2,  R_yy <- lambda R_yy + y_k^2
-  lag                       tau_hat = dt (j* + d), j* = argmax_j R_j, d the vertex of the parabola through
-                            R_j*-1, R_j*, R_j*+1 (sub-sample resolution)
-  accepted when             sqrt((1 - lambda) R_uu) >= u_min (enough curvature change in the memory) and
-                            R_j* / sqrt(R_uu R_yy) >= rho_min (the car's curvature does follow the demand)
-  lead target               T* = clip(tau_hat + T_0, T_min, T_max)             [s] (T_0 a fixed part)
+                            changes count and steady cornering does not flatten the peak; each steering change
+                            against its whole response window at once, so that no lag is favoured for having seen
+                            more data; negative lags because in closed loop, at low speed, the peak can sit
+                            slightly before the steering: the front force feeds the lateral acceleration through
+                            at once, and the driver's feedback reacts to the car)
+  energies                  R_uu <- lambda R_uu + u_k-J^2,  R_yy,j <- lambda R_yy,j + y_k-J+j^2
+  normalised correlation    rho_j = R_j / sqrt(R_uu R_yy,j)  (per lag: by Cauchy-Schwarz rho_j <= 1 with
+                            equality only where y is the delayed u, so a pure delay is found exactly whatever the
+                            excitation; the raw R_j favours lags whose window holds a larger response, measured
+                            -14 ms on a zero delay with two beating sines and a 2 s memory)
+  lag                       tau_hat = dt (j* + d), j* = argmax_j rho_j, d the vertex of the parabola through
+                            rho_j*-1, rho_j*, rho_j*+1 (sub-sample resolution)
+  accepted when             sqrt((1 - lambda) R_uu) >= u_min (enough steering change in the memory) and
+                            rho_j* >= rho_min (the car's curvature does follow the steering)
+  lead target               T* = clip(tau_s + tau_hat + T_0, T_min, T_max)     [s] (T_0 a fixed part)
   lead                      T_ff,d <- T_ff,d + min(1, dt / tau_T) (T* - T_ff,d), from the configured
                             ``driver.feedforward_time`` until the first accepted estimate, and only in the steps
                             the driver allows it: where the path's curvature is the same (within kappa_tol) over
@@ -29,12 +38,12 @@ this estimator does so from what the driver already sees, never from the control
                             the lead moved inside a lane change's S-bend (measured: 0.15 -> 0.06 s within 0.5 s
                             at 40 km/h) shifts the read point by ~1 m and produced 85 % of that run's path error.
 
-For a car whose curvature is the demand delayed by tau (kappa_a(t) = kappa_d(t - tau)), R_j peaks at j = tau / dt
-and the lead converges to tau + T_0: reading the path tau ahead then cancels the delay exactly. For a first-order
-lag of time constant tau_c, the peak of the rates' correlation sits near tau_c for manoeuvres slower than the lag
-(the phase delay atan(w tau_c) / w -> tau_c for w tau_c << 1) and earlier for fast ones. The estimate is an
-identification of the chain from demand to path, not a loop on the error, so it cannot make the driver unstable;
-the clip bounds the lead whatever the data (a slide, a spin).
+For a car whose path curvature is its steering's delayed by D (kappa_a(t) = c delta(t - D)), rho_j peaks at
+j = D / dt and the lead converges to tau_s + D + T_0: reading the path that far ahead cancels the delay. For a
+first-order lag tau_c and a sine of angular frequency w, the peak sits at the phase delay atan(w tau_c) / w (tau_c
+for w tau_c << 1). The estimate identifies the chain from steering to path; it is not a gradient loop on the path
+error (whose optimum, measured, is sharp: 20 ms of lead double dlc40's error), and the clip bounds the lead
+whatever the data (a slide, a spin).
 """
 
 from __future__ import annotations
@@ -93,8 +102,8 @@ class LeadEstimator:
         self._y = [0.0] * size
         self._head = 0
         self._r = [0.0] * size  # R_j at index j + N, j = -N .. J
+        self._q = [0.0] * size  # R_yy,j, same indexing
         self._ruu = 0.0
-        self._ryy = 0.0
         self._previous: tuple[float, float, float] | None = None  # delta, kappa_a, beta of the last step
 
     def update(self, steering_angle: float, yaw_rate: float, vx: float, vy: float, *,
@@ -138,7 +147,7 @@ class LeadEstimator:
         return self.lead
 
     def _correlate(self, u: float, y: float) -> None:
-        # the demand u_k-J against every response around it, y_k-J-N .. y_k: each demand enters all lags at once,
+        # the steering change u_k-J against every response around it, y_k-J-N .. y_k: each enters all lags at once,
         # so that no lag is favoured for having seen more of the response (at the price of estimating J dt late)
         size = len(self._u)
         self._head = (self._head + 1) % size
@@ -147,19 +156,21 @@ class LeadEstimator:
         first = (self._head + 1) % size  # index of k - J - N
         u_old = self._u[(first + self.early) % size]  # u_k-J
         lam = self._forget
-        r, ys = self._r, self._y
+        r, q, ys = self._r, self._q, self._y
         for i in range(size):
-            r[i] = lam * r[i] + u_old * ys[(first + i) % size]
+            y_i = ys[(first + i) % size]
+            r[i] = lam * r[i] + u_old * y_i
+            q[i] = lam * q[i] + y_i * y_i
         self._ruu = lam * self._ruu + u_old * u_old
-        self._ryy = lam * self._ryy + y * y
 
     def _estimate(self) -> None:
         p = self.params
         if math.sqrt((1.0 - self._forget) * self._ruu) < p.min_excitation:
             return
-        r = self._r
+        # rho_j sqrt(R_uu): the normalised correlation of each lag, up to the factor common to all
+        r = [r_j / math.sqrt(q_j) if q_j > 0.0 else 0.0 for r_j, q_j in zip(self._r, self._q, strict=True)]
         best = max(range(len(r)), key=r.__getitem__)
-        if r[best] < p.min_correlation * math.sqrt(self._ruu * self._ryy):
+        if r[best] < p.min_correlation * math.sqrt(self._ruu):
             return
         shift = 0.0
         if 0 < best < len(r) - 1:
