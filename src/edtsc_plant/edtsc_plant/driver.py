@@ -24,6 +24,18 @@ filtered with time constant tau_K, only while cornering is quasi-steady and line
 acceleration and steering-rate gates) and clipped to [K_min, K_max]. On a circle this removes the steady
 lateral offset a wrong K_us would leave.
 
+The lead T_ff (``driver.feedforward_adaptation``): ``fixed`` keeps ``driver.feedforward_time`` for the whole run;
+``adaptive`` learns it as a human learns a car's timing (driver_lead.py has the equations):
+  T_ff = clip(tau_s + tau_hat + T_0, T_min, T_max)
+with tau_s the driver's own neuromuscular lag (known to it), tau_hat the car's lag from the steering rate to the rate
+of the CG's path curvature (gamma + d beta/dt) / v, estimated online by a normalised running cross-correlation, and
+T_0 a fixed part chosen on the baseline car. The lead starts at ``feedforward_time`` and is re-timed only where the
+path's curvature is constant over every read point s + v [T_min, T_max], so that re-timing never moves the
+feed-forward itself. Paper gap: the paper's "adaptive driver model" has no equations; the project's study found
+that the best fixed lead is the car's (0.08 s for the passive car, 0.055 s with the FIS at 40 km/h, 0.15 s at
+100 km/h: docs/CONTROL_DESIGN.md sections 10-11), so a driver that judges the controller fairly adapts it. Only
+from what the driver sees (steering, true motion), never from the controller or its mode.
+
 Steering reaches the plant only through DriverInput.steering_angle, which already contains the driver's
 neuromuscular lag and limits: the plant applies it directly as the front road-wheel angle (no second actuator
 lag). An open-loop steering override (sine with dwell) replaces the lateral driver from its trigger distance on,
