@@ -24,6 +24,18 @@ filtered with time constant tau_K, only while cornering is quasi-steady and line
 acceleration and steering-rate gates) and clipped to [K_min, K_max]. On a circle this removes the steady
 lateral offset a wrong K_us would leave.
 
+The lead T_ff (``driver.feedforward_adaptation``): ``fixed`` keeps ``driver.feedforward_time`` for the whole run;
+``adaptive`` learns it as a human learns a car's timing (driver_lead.py has the equations):
+  T_ff = clip(tau_s + tau_hat + T_0, T_min, T_max)
+with tau_s the driver's own neuromuscular lag (known to it), tau_hat the car's lag from the steering rate to the rate
+of the CG's path curvature (gamma + d beta/dt) / v, estimated online by a normalised running cross-correlation, and
+T_0 a fixed part chosen on the baseline car. The lead starts at ``feedforward_time`` and is re-timed only where the
+path's curvature is constant over every read point s + v [T_min, T_max], so that re-timing never moves the
+feed-forward itself. Paper gap: the paper's "adaptive driver model" has no equations; the project's study found
+that the best fixed lead is the car's (0.08 s for the passive car, 0.055 s with the FIS at 40 km/h, 0.15 s at
+100 km/h: docs/CONTROL_DESIGN.md sections 10-11), so a driver that judges the controller fairly adapts it. Only
+from what the driver sees (steering, true motion), never from the controller or its mode.
+
 Steering reaches the plant only through DriverInput.steering_angle, which already contains the driver's
 neuromuscular lag and limits: the plant applies it directly as the front road-wheel angle (no second actuator
 lag). An open-loop steering override (sine with dwell) replaces the lateral driver from its trigger distance on,
@@ -52,6 +64,7 @@ from edtsc_common.errors import ParameterError, ScenarioError
 from edtsc_common.params import ParamGroup, spec
 from edtsc_common.scalar import clamp
 from edtsc_common.signals import DriverInput
+from edtsc_plant.driver_lead import LeadAdaptationParams, LeadEstimator
 
 if TYPE_CHECKING:
     from edtsc_plant.paths import ReferencePath
@@ -67,6 +80,17 @@ class DriverParams(ParamGroup):
     preview_distance_min: float = spec("m", gt=0.0)
     preview_distance_max: float = spec("m", gt=0.0)
     feedforward_time: float = spec("s", ge=0.0)  # T_ff: the curvature feed-forward looks v T_ff ahead
+    feedforward_adaptation: str = spec("-", choices=("fixed", "adaptive"))  # adaptive: T_ff from driver_lead.py
+    feedforward_min_lag: float = spec("s", le=0.0)  # -N dt
+    feedforward_max_lag: float = spec("s", gt=0.0)  # J dt
+    feedforward_lag_memory: float = spec("s", gt=0.0)  # tau_R
+    feedforward_lead_offset: float = spec("s")  # T_0
+    feedforward_time_min: float = spec("s", ge=0.0)  # T_min
+    feedforward_time_max: float = spec("s", gt=0.0)  # T_max
+    feedforward_min_excitation: float = spec("rad/s", ge=0.0)  # u_min
+    feedforward_min_correlation: float = spec("-", ge=0.0, le=1.0)  # rho_min
+    feedforward_adaptation_time_constant: float = spec("s", ge=0.0)  # tau_T; 0 = the estimate at once
+    feedforward_retime_curvature: float = spec("1/m", ge=0.0)  # kappa_tol
     understeer_gradient: float = spec("rad s^2/m")  # K_us at the start of a run
     understeer_gradient_min: float = spec("rad s^2/m")
     understeer_gradient_max: float = spec("rad s^2/m")
@@ -200,12 +224,24 @@ class Driver:
         self.lateral_error = 0.0
         self.heading_error = 0.0
         self.understeer_gradient = params.understeer_gradient
+        self.lead_estimator = self._lead_estimator(params) if params.feedforward_adaptation == "adaptive" else None
+        self.feedforward_time = params.feedforward_time  # T_ff,d [s], adapted by lead_estimator if there is one
         self.valid = True
         self.lifted = False
         self.override_start_time: float | None = None
         self._steer = 0.0
         self._integral = 0.0  # [m] integral of the speed error
         self._last = DriverInput(steering_angle=0.0, throttle=0.0, voltage_demand=0.0)
+
+    def _lead_estimator(self, p: DriverParams) -> LeadEstimator:
+        if p.feedforward_time_max < p.feedforward_time_min:
+            raise ParameterError("driver.feedforward_time_max: must be >= driver.feedforward_time_min")
+        return LeadEstimator(LeadAdaptationParams(
+            initial_lead=p.feedforward_time, min_lag=p.feedforward_min_lag, max_lag=p.feedforward_max_lag,
+            memory=p.feedforward_lag_memory, offset=p.feedforward_lead_offset, driver_lag=p.steering_time_constant,
+            lead_min=p.feedforward_time_min, lead_max=p.feedforward_time_max,
+            min_excitation=p.feedforward_min_excitation, min_correlation=p.feedforward_min_correlation,
+            time_constant=p.feedforward_adaptation_time_constant, min_speed=p.adaptation_min_speed), self.dt)
 
     @property
     def steering_angle(self) -> float:
@@ -261,6 +297,9 @@ class Driver:
         else:
             steer = self._preview_steering(x, y, yaw, vx, vy, yaw_rate, speed, s, lateral, path_heading)
             self._adapt(steer, speed, yaw_rate)
+            if self.lead_estimator is not None:
+                self.feedforward_time = self.lead_estimator.update(steer, yaw_rate, vx, vy,
+                                                                   retime=self._may_retime(s, speed))
         self._steer = steer
 
         throttle = self._throttle(s, vx)
@@ -294,7 +333,7 @@ class Driver:
         ex, ey = dx - lateral * s0, dy + lateral * c0  # from the foot point (x, y) - lateral * normal
         lx0, ly0 = ex * c0 + ey * s0, ey * c0 - ex * s0
         on_path = 2.0 * ly0 / (lx0 * lx0 + ly0 * ly0)
-        kappa = path.curvature(s + p.feedforward_time * speed) + pursuit - on_path
+        kappa = path.curvature(s + self.feedforward_time * speed) + pursuit - on_path
         limit = p.max_steering_angle
         demand = (self.wheelbase + self.understeer_gradient * speed * speed) * kappa
         if vx > p.low_speed:
@@ -307,6 +346,15 @@ class Driver:
         max_step = p.max_steering_rate * self.dt
         step = clamp(step, -max_step, max_step)
         return clamp(self._steer + step, -limit, limit)
+
+    def _may_retime(self, s: float, speed: float) -> bool:
+        """Whether the path's curvature is constant (within driver.feedforward_retime_curvature) over every point
+        the adapted lead can read, s + v [T_min, T_max]: there a new lead leaves the feed-forward unchanged."""
+        p = self.params
+        near, far = s + p.feedforward_time_min * speed, s + p.feedforward_time_max * speed
+        curvature = self.path.curvature
+        samples = [curvature(near + (far - near) * i / 8.0) for i in range(9)]
+        return max(samples) - min(samples) <= p.feedforward_retime_curvature
 
     def _adapt(self, steer: float, speed: float, yaw_rate: float) -> None:
         p = self.params
