@@ -206,6 +206,15 @@ class VoltageIntegrator:
         # dI [A] per N m of N_z: dI = 2 N_z G r / (t K_t)
         self._amps_per_yaw_moment = 2.0 * motor.gear_ratio * vehicle.wheel_radius / (vehicle.track_width
                                                                                       * motor.torque_constant)
+        self._set_fis_shaping(params)
+        self.reset()
+        self.fis = MamdaniFis(params.fis)
+        self.rejected_inputs = 0  # steps with a non-finite input (held command or differential-only fallback)
+        self.last_command = MotorVoltage(left=0.0, right=0.0)
+        self.last_fis = FisOutput(0.0, 0.0, 0.0, 0.0, 0.0)
+
+    def _set_fis_shaping(self, params: ControlParams) -> None:
+        """The FIS's input shaping and output scaling from ``fis.*`` (module docstring, steps 2-3)."""
         self._amps_per_correction = params.fis.gain * params.fis.full_scale_current  # k I_fs [A]
         self._amps_per_common_correction = params.fis.traction_gain * params.fis.full_scale_current  # k_tr I_fs
         self._fis_min_speed = params.fis.min_speed
@@ -223,11 +232,6 @@ class VoltageIntegrator:
         self._schedule_exponent = fis.schedule_speed_exponent
         self._integral_limit = (fis.yaw_rate_error_range / fis.yaw_integral_gain if fis.yaw_integral_gain > 0.0
                                 else 0.0)
-        self.reset()
-        self.fis = MamdaniFis(params.fis)
-        self.rejected_inputs = 0  # steps with a non-finite input (held command or differential-only fallback)
-        self.last_command = MotorVoltage(left=0.0, right=0.0)
-        self.last_fis = FisOutput(0.0, 0.0, 0.0, 0.0, 0.0)
 
     @property
     def mode(self) -> str:
