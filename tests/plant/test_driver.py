@@ -171,6 +171,27 @@ def test_lift_off_releases_the_pedal_for_good_and_coasts_at_zero_current(params)
     assert after.voltage_demand == pytest.approx(K_B * omega, rel=1e-15)
 
 
+def test_a_pedal_release_time_takes_the_pedal_to_zero_linearly_from_its_lift_off_position(params):
+    """driver.pedal_release_time T_r: u = u_0 max(0, 1 - n dt / T_r) at the n-th step after lift-off, u_0 the
+    pedal of the step before; 0 from n = T_r / dt on, and never back up (the lift-off is for good)."""
+    release = 0.1  # [s]: 20 steps
+    path = ReferencePath.from_curvature([0.0, 200.0], [0.0, 0.0])
+    driver = make_driver(dataclasses.replace(params, pedal_release_time=release), path, speed=30.0,
+                         throttle_policy=ThrottlePolicy("track", lift_off_distance=20.0))
+    omega = 20.0 / (GEAR * RADIUS_W)
+
+    def step(k: int, x: float) -> float:
+        return driver.step(t=k * DT, x=x, y=0.0, yaw=0.0, vx=20.0, vy=0.0, yaw_rate=0.0, motor_speed_left=omega,
+                           motor_speed_right=omega).throttle
+
+    u0 = step(0, 19.0)
+    assert 0.0 < u0 <= 1.0
+    released = [step(k, 20.1 + 0.1 * k) for k in range(1, 26)]
+    expected = [u0 * max(0.0, 1.0 - n * DT / release) for n in range(1, 26)]
+    assert released == pytest.approx(expected, rel=1e-12, abs=1e-15)
+    assert released[19:] == [0.0] * 6 and all(b <= a for a, b in itertools.pairwise(released))
+
+
 def test_full_throttle_policy_floors_the_pedal(params):
     path = ReferencePath.from_curvature([0.0, 200.0], [0.0, 0.0])
     driver = make_driver(params, path, throttle_policy=ThrottlePolicy("full"))

@@ -49,6 +49,11 @@ so throttle 0 is coasting (zero current) and throttle 1 asks for I_max (K_b = po
 The throttle policy of a scenario may force full throttle (split-mu launch) or lift off for good at a path
 distance (double lane change: at the path start after reaching the test speed; sine with dwell: at the start
 of the steering manoeuvre).
+At lift-off the pedal goes from its position u_0 at that moment to 0 linearly over ``pedal_release_time`` T_r,
+u = u_0 max(0, 1 - (t - t_lift) / T_r), or in one step with T_r = 0 (the default: every baseline of the project
+was measured with it). Paper gap: the paper gives no pedal dynamics. A step is a harder disturbance than a human
+foot: on dlc100 the lift-off comes in the first turn-in, and in one step it takes the rear drive force away
+within the motors' L/R, so the yaw rate falls by ~0.04 rad/s in 50 ms (docs/CONTROL_DESIGN.md section 13).
 """
 
 from __future__ import annotations
@@ -108,6 +113,7 @@ class DriverParams(ParamGroup):
     speed_kp: float = spec("s/m", ge=0.0)  # throttle per m/s of speed error
     speed_ki: float = spec("1/m", ge=0.0)  # throttle per m of integrated speed error
     max_current: float = spec("A", gt=0.0)  # I_max: the pedal's full scale
+    pedal_release_time: float = spec("s", ge=0.0)  # T_r: lift-off takes the pedal to 0 linearly; 0 = in one step
 
 
 class SpeedProfile:
@@ -231,6 +237,7 @@ class Driver:
         self.override_start_time: float | None = None
         self._steer = 0.0
         self._integral = 0.0  # [m] integral of the speed error
+        self._release_from, self._release_steps = 0.0, 0  # the pedal at lift-off [-], steps since it
         self._last = DriverInput(steering_angle=0.0, throttle=0.0, voltage_demand=0.0)
 
     def _lead_estimator(self, p: DriverParams) -> LeadEstimator:
@@ -372,12 +379,21 @@ class Driver:
         self.understeer_gradient += (measured - self.understeer_gradient) * gain
 
     # --- longitudinal ------------------------------------------------------------------------------
+    def _released_throttle(self) -> float:
+        """The pedal after lift-off: u_0 max(0, 1 - n dt / T_r) at the n-th step from it (0 at once for T_r 0)."""
+        release = self.params.pedal_release_time
+        if release <= 0.0:
+            return 0.0
+        self._release_steps += 1
+        return self._release_from * max(0.0, 1.0 - self._release_steps * self.dt / release)
+
     def _throttle(self, s: float, vx: float) -> float:
         policy = self.throttle_policy
         if not self.lifted and s >= policy.lift_off_distance:
             self.lifted = True
+            self._release_from, self._release_steps = self._last.throttle, 0  # u_0: the pedal of the step before
         if self.lifted:
-            return 0.0
+            return self._released_throttle()
         if policy.mode == "full":
             return 1.0
         p = self.params
