@@ -53,11 +53,11 @@ RESENT_TOPICS = frozenset(t.name for t in by_name("plant").outputs)
 
 
 class RecentMessages:
-    """Which per-step messages were written already, to drop byte-identical re-sends (the plant re-sends step 0
-    until the graph is matched) and nothing else: a second publisher's message of the same step (the
-    ``foreign.command`` fault's, before or after the integrator's) differs from the first in its bytes and is
-    recorded too, also when it arrives after later steps. Remembers the messages of the newest ``window`` stamps
-    (a re-send older than those is written again: none happens, the re-sends are of step 0 before the run)."""
+    """Which messages of a re-sending topic (RESENT_TOPICS: the plant's) were written already, to drop
+    byte-identical re-sends (the plant re-sends step 0 until the graph is matched) and nothing else: a message of
+    the same step with other bytes is recorded too, also when it arrives after later steps. Remembers the messages
+    of the newest ``window`` stamps (a re-send older than those is written again: none happens, the re-sends are of
+    step 0 before the run)."""
 
     def __init__(self, window: int = 64) -> None:
         self._window = window

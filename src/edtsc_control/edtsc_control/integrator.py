@@ -440,11 +440,11 @@ class VoltageIntegrator:
             self.reset()  # the FIS input shaping restarts when the controller's command is used again
         left, right = self.fallback.step(now, level1=level1, level2=level2, controller=controller,
                                          differential=differential, neutral=neutral)
-        return self._saturated(left, right, fis)
+        return self._outputs(left, right, fis)
 
-    def _saturated(self, left: float, right: float, fis: FisOutput | None) -> tuple[MotorVoltage, FisOutput]:
-        """The step's command within +-``motor.supply_voltage`` [V], and its FisOutput: the controller's at level
-        NORMAL, zeros otherwise, with the chain's level (``fallback_level``)."""
+    def _outputs(self, left: float, right: float, fis: FisOutput | None) -> tuple[MotorVoltage, FisOutput]:
+        """The step's two outputs: the command within +-``motor.supply_voltage`` [V], and its FisOutput (the
+        controller's at level NORMAL, zeros otherwise) with the chain's level (``fallback_level``)."""
         level = self.fallback.level
         if fis is None or level != FallbackLevel.NORMAL:
             fis = FisOutput(0.0, 0.0, 0.0, 0.0, 0.0)
