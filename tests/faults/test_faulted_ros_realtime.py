@@ -2,7 +2,7 @@
 
 A realtime run is not deterministic: how many deadlines a host misses is its speed and scheduling, and a starved
 node goes to its fallback on its own (README, "Realtime"). So these tests assert what the fault itself causes and
-what holds on any host: the relay withholds exactly the fault's messages (its lost counts), the nodes name the
+what holds on any host: the relay withholds exactly the fault's messages (its lost counts), the IMU's readers name the
 stale input, the integrator's level on each /control/fis (``fallback_level``) reaches its fallback within two of its
 control periods and holds it through the window, no command is non-finite or outside the supply, and a killed
 integrator ends in the plant's zero torque, reported. The lockstep rows of the fault matrix
@@ -34,6 +34,9 @@ _ROOT = Path(tempfile.mkdtemp(prefix="edtsc-rt-faults-"))
 DROPOUT = "imu.dropout@1.0:0.5"
 KILL = "node.kill@1.0:integrator"
 STATUS_PERIOD = 0.2  # [s] wall clock: the nodes' input statuses on /diagnostics (README, "ROS shell")
+# the nodes that read the IMU, by the output that stamps their steps
+READER_OUTPUTS = {"torque_observer": topics.TRACTION, "lateral_estimator": topics.LATERAL,
+                  "yaw_controller": topics.YAW}
 
 
 @functools.cache
@@ -59,7 +62,7 @@ def _commands(bag: Path) -> np.ndarray:
     return np.array([(m.left, m.right) for _, m in read_messages(bag, [topics.VOLTAGE.name])[topics.VOLTAGE.name]])
 
 
-def test_a_realtime_imu_dropout_withholds_its_window_and_the_integrator_falls_back_inside_it() -> None:
+def test_a_realtime_imu_dropout_withholds_its_window_and_the_imu_readers_report_it() -> None:
     bag = realtime_run(DROPOUT, 3.0)
     fault = parse_fault(DROPOUT)
     data = custom_data(bag)
@@ -68,35 +71,41 @@ def test_a_realtime_imu_dropout_withholds_its_window_and_the_integrator_falls_ba
     assert json.loads(data["edtsc.fault_lost"]) == {topics.IMU.name: round(fault.duration / CONTROL_PERIOD)}
     imu = read_messages(bag, [topics.IMU.name])[topics.IMU.name]  # the bag holds what the plant published
     assert [t for t, _ in imu] == [k * STEP_NS for k in range(600)]
-    # a node's status carries the stamp of its last step: a node the IMU triggers reports the dropout at the
-    # step before it (as the lockstep rows: from cause_step - 1)
-    window = (fault.start - CONTROL_PERIOD, fault.start + fault.duration + STATUS_PERIOD)
-    inside = [(name, level, message) for t, name, level, message, _ in _statuses(bag) if window[0] <= t <= window[1]]
-    # level 1 is the dropout's own; a host starved at the same time may also find the driver input stale (level 2,
-    # the stricter one): either is the integrator out of normal inside the window
-    assert any(name == "integrator/inputs" and level == 2 and ("fallback level 1" in message
-                                                               or "fallback level 2" in message)
-               for name, level, message in inside), inside
-    for reader in ("torque_observer", "lateral_estimator", "yaw_controller"):
-        assert any(name == f"{reader}/inputs" and level == 2 and "imu" in message
-                   for name, level, message in inside), reader
+    # a node's status carries the stamp of its last step, so a reader reports the dropout stamped as its last step
+    # before it: on time the sample before T (as the lockstep rows: from cause_step - 1); on a host that starved the
+    # chain already before T, an earlier one (seen: the lateral estimator's last step at 0.950 s)
+    end = fault.start + fault.duration + STATUS_PERIOD
+    statuses = _statuses(bag)
+    # The integrator is checked step by step on /control/fis (the test below), not on its 0.2 s statuses: on a
+    # starved host its status timer can miss the window altogether (seen once in six runs: none stamped inside)
+    for node, output in READER_OUTPUTS.items():
+        since = min(fault.start - CONTROL_PERIOD, _last_stamp_before(bag, output, fault.start) / 1e9)
+        inside = [(level, message) for t, name, level, message, _ in statuses
+                  if name == f"{node}/inputs" and since <= t <= end]
+        assert any(level == 2 and "imu" in message for level, message in inside), (node, inside)
     commands = _commands(bag)
     assert np.isfinite(commands).all()
     assert (np.abs(commands) <= load_config().values_dict()["motor.supply_voltage"]).all()
 
 
+def _last_stamp_before(bag: Path, topic: topics.Topic, start: float) -> int:
+    """The newest stamp [ns] of ``topic`` before ``start`` [s] (-1: none): its publisher's last step on a sample
+    from before the dropout."""
+    limit = round(start * 1e9)
+    return max((stamp for stamp, _ in read_messages(bag, [topic.name])[topic.name] if stamp < limit), default=-1)
+
+
 def _window_levels(bag: Path, last_sample: int) -> list[int]:
-    """The fallback levels of the integrator's steps after its step on the IMU sample stamped ``last_sample`` [ns],
-    the last before the dropout, up to its first step on a later sample (/control/fis, in publication order).
+    """The fallback levels of the integrator's steps after its step on the sample stamped ``last_sample`` [ns], its
+    last before the dropout, up to its first step on a later sample (/control/fis, in publication order).
 
     In realtime the integrator publishes every control period: on the yaw controller's output (a synchronised
     step, stamped as its IMU sample) or, once none came for 1.5 periods, on its period timer, stamped as the newest
     sample it has (edtsc_common.core_node). So inside an IMU dropout every step is a timer step stamped
     ``last_sample``, one per period of the integrator's own clock: the n-th of them is its n-th period without
-    the sample."""
+    a new sample."""
     fis = [(stamp, m.fallback_level) for stamp, m in read_messages(bag, [topics.FIS.name])[topics.FIS.name]]
-    stamps = [stamp for stamp, _ in fis]
-    first = stamps.index(last_sample)
+    first = [stamp for stamp, _ in fis].index(last_sample)
     after = fis[first + 1:]
     end = next((i for i, (stamp, _) in enumerate(after) if stamp > last_sample), len(after))
     return [level for _, level in after[:end]]
@@ -110,8 +119,9 @@ def test_a_realtime_imu_dropout_reaches_the_fallback_within_two_periods_and_hold
     many periods the window spans is the host's: the plant's steps run late on a starved one)."""
     bag = realtime_run(DROPOUT, 3.0)
     fault = parse_fault(DROPOUT)
-    last_sample = (round(fault.start / CONTROL_PERIOD) - 1) * STEP_NS
-    levels = _window_levels(bag, last_sample)
+    # on time the sample before T; on a host that starved the chain already before T, an earlier one (seen: 0.930 s,
+    # the integrator at level 2 from then on)
+    levels = _window_levels(bag, _last_stamp_before(bag, topics.FIS, fault.start))
     assert len(levels) >= 2, levels
     falling_back = [level in (1, 2) for level in levels]
     assert any(falling_back[:2]), levels[:4]
