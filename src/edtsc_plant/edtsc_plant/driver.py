@@ -53,7 +53,8 @@ At lift-off the pedal goes from its position u_0 at that moment to 0 linearly ov
 u = u_0 max(0, 1 - (t - t_lift) / T_r), or in one step with T_r = 0 (the default: every baseline of the project
 was measured with it). Paper gap: the paper gives no pedal dynamics. A step is a harder disturbance than a human
 foot: on dlc100 the lift-off comes in the first turn-in, and in one step it takes the rear drive force away
-within the motors' L/R, so the yaw rate falls by ~0.04 rad/s in 50 ms (docs/CONTROL_DESIGN.md section 13).
+within the motors' L/R, so the yaw rate falls by ~0.04 rad/s in 50 ms. A slower release makes that baseline
+worse and halves the FIS's peak error, but barely moves its RMS error (docs/CONTROL_DESIGN.md section 13).
 """
 
 from __future__ import annotations
