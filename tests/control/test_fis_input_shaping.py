@@ -118,3 +118,50 @@ def test_a_leaky_integral_settles_at_the_error_times_its_leak_time() -> None:
         integral = error * DT * (1.0 - a**n) / (1.0 - a)
         assert out == pytest.approx(error + k_i * integral, rel=1e-12)
     assert shaped.yaw_error_integral == pytest.approx(error * tau, rel=DT / tau)
+
+
+def _ratio(**fis: float) -> VoltageIntegrator:
+    return integrator(yaw_integral_form="reference_ratio", **fis)
+
+
+def test_reference_ratio_integral_grows_as_s_does_in_a_steady_corner() -> None:
+    # rho_n = n dt e G / (G^2 + eps^2), so k_I rho G = k_I n dt e G^2 / (G^2 + eps^2): S's ramp, scaled by the
+    # reference's share of the floor
+    k_i, error, reference, floor = 8.0, 0.004, 0.2, 0.05
+    shaped = _ratio(yaw_integral_gain=k_i, yaw_integral_reference_floor=floor)
+    yaw = YawControl(yaw_rate_reference=reference, yaw_rate_error=error, yaw_moment=0.0)
+    share = reference**2 / (reference**2 + floor**2)
+    for n in range(1, 101):
+        value = shaped.shaped_yaw_rate_error(yaw, 20.0)
+        assert value == pytest.approx(error * (1.0 + k_i * n * DT * share), rel=1e-12)
+
+
+def test_reference_ratio_integral_changes_sign_with_the_reference_where_s_keeps_its_wind_up() -> None:
+    k_i = 8.0
+    ratio, plain = _ratio(yaw_integral_gain=k_i), integrator(yaw_integral_gain=k_i)
+    left = YawControl(yaw_rate_reference=0.2, yaw_rate_error=0.004, yaw_moment=0.0)
+    right = YawControl(yaw_rate_reference=-0.2, yaw_rate_error=0.0, yaw_moment=0.0)
+    for _ in range(100):
+        ratio.shaped_yaw_rate_error(left, 20.0)
+        plain.shaped_yaw_rate_error(left, 20.0)
+    wound = ratio.yaw_error_integral
+    assert wound > 0.0
+    ratio.shaped_yaw_rate_error(right, 20.0)
+    plain.shaped_yaw_rate_error(right, 20.0)
+    assert ratio.yaw_error_integral == pytest.approx(-wound, rel=1e-12)  # the same learnt ratio, opposite corner
+    assert plain.yaw_error_integral > 0.0  # S still pushes the way of the last corner
+
+
+def test_reference_ratio_integral_learns_nothing_on_a_straight_and_is_clipped_in_a_corner() -> None:
+    k_i = 20.0
+    shaped = _ratio(yaw_integral_gain=k_i)
+    straight = YawControl(yaw_rate_reference=0.0, yaw_rate_error=0.01, yaw_moment=0.0)
+    for _ in range(200):
+        assert shaped.shaped_yaw_rate_error(straight, 20.0) == pytest.approx(0.01, rel=1e-12)
+    assert shaped.yaw_integral_ratio == 0.0
+    corner = YawControl(yaw_rate_reference=0.2, yaw_rate_error=0.3, yaw_moment=0.0)
+    for _ in range(2000):
+        shaped.shaped_yaw_rate_error(corner, 20.0)
+    assert 0.0 < k_i * shaped.yaw_error_integral <= PAPER_FIS.yaw_rate_error_range + 1e-12
+    shaped.shaped_yaw_rate_error(corner, 0.5 * DEFAULT.yaw_controller.min_speed)
+    assert shaped.yaw_integral_ratio == 0.0 and shaped.yaw_error_integral == 0.0
