@@ -36,7 +36,7 @@ fis.yaw_integral_gain: 0.0
 fis.reference_feedforward_time: 0.0
 fis.reference_feedforward_speed_exponent: 0.0
 fis.yaw_integral_leak_time: 0.0
-fis.yaw_integral_form: error
+fis.yaw_integral_reference_share: 0.0
 fis.reference_rate_filter_time_constant: 0.02
 fis.yaw_error_filter_time_constant: 0.0
 fis.slip_pid_weight: 0.0

@@ -121,7 +121,7 @@ def test_a_leaky_integral_settles_at_the_error_times_its_leak_time() -> None:
 
 
 def _ratio(**fis: float) -> VoltageIntegrator:
-    return integrator(yaw_integral_form="reference_ratio", **fis)
+    return integrator(yaw_integral_reference_share=1.0, **fis)
 
 
 def test_reference_ratio_integral_grows_as_s_does_in_a_steady_corner() -> None:
@@ -165,3 +165,15 @@ def test_reference_ratio_integral_learns_nothing_on_a_straight_and_is_clipped_in
     assert 0.0 < k_i * shaped.yaw_error_integral <= PAPER_FIS.yaw_rate_error_range + 1e-12
     shaped.shaped_yaw_rate_error(corner, 0.5 * DEFAULT.yaw_controller.min_speed)
     assert shaped.yaw_integral_ratio == 0.0 and shaped.yaw_error_integral == 0.0
+
+
+def test_a_reference_share_blends_the_two_integral_terms() -> None:
+    k_i, share = 8.0, 0.3
+    blend, plain, ratio = integrator(yaw_integral_gain=k_i, yaw_integral_reference_share=share), \
+        integrator(yaw_integral_gain=k_i), _ratio(yaw_integral_gain=k_i)
+    for n in range(200):
+        yaw = YawControl(yaw_rate_reference=0.2 * (1.0 if n < 120 else -1.0), yaw_rate_error=0.004, yaw_moment=0.0)
+        for shaped in (blend, plain, ratio):
+            shaped.shaped_yaw_rate_error(yaw, 20.0)
+        expected = (1.0 - share) * plain.yaw_error_integral + share * ratio.yaw_error_integral
+        assert blend.yaw_error_integral == pytest.approx(expected, rel=1e-12)

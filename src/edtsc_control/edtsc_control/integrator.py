@@ -41,15 +41,15 @@ Per 5 ms step, from /driver/input, /control/yaw, /control/slip and /estimation/t
      the steady part of the error of a long corner (the tyres' own turn-in moment against the differential);
      k_I removes it. Anti-windup: |k_I S| <= the yaw-rate error range, and S does not integrate further while
      e_FIS is clipped in the error's direction.
-     Its form (``fis.yaw_integral_form``): ``error`` (default), S as above; ``reference_ratio``, S replaced by
-     rho gamma_des with rho' = gamma_err gamma_des / (gamma_des^2 + eps^2) [1/s] (eps =
-     ``fis.yaw_integral_reference_floor`` [rad/s]; backward Euler, leaky and clipped as S, |k_I rho gamma_des| <=
-     the range). In a steady corner rho gamma_des grows as S does, times gamma_des^2 / (gamma_des^2 + eps^2);
-     what it learns is the error's ratio to the reference (the car's steady-state gain against the reference model's), so it
-     changes sign with gamma_des. Why: S, wound up in one corner, pushes the next, opposite one the wrong way
-     (on ``track``'s S-bend at 14.3 s it held the FIS's input at +0.4 of its range while the error was +0.005
-     rad/s, and the car overshot into the right turn: the run's peak error; docs/CONTROL_DESIGN.md section 14).
-     On a straight (|gamma_des| << eps) it does nothing.
+     A share w of it (``fis.yaw_integral_reference_share``, 0 = S alone, the default) can be a ratio to the
+     reference instead: k_I ((1 - w) S + w rho gamma_des), rho' = gamma_err gamma_des / (gamma_des^2 + eps^2)
+     [1/s] (eps = ``fis.yaw_integral_reference_floor`` [rad/s]; backward Euler, leaky and clipped as S,
+     |rho gamma_des| <= range / k_I). In a steady corner rho gamma_des grows as S does, times gamma_des^2 /
+     (gamma_des^2 + eps^2); what it learns is the error's ratio to the reference (the car's steady-state gain
+     against the reference model's), so it changes sign with gamma_des. Why: S, wound up in one corner, pushes the
+     next, opposite one the wrong way (on ``track``'s S-bend at 14.3 s it held the FIS's input at +0.4 of its range
+     while the error was +0.005 rad/s, and the car overshot into the right turn: the run's peak error;
+     docs/CONTROL_DESIGN.md section 14). On a straight (|gamma_des| << eps) rho learns nothing.
    - Reference feedforward (``fis.reference_feedforward_time`` T_ff [s]): r = d(gamma_des)/dt through a
      first-order filter of time constant ``fis.reference_rate_filter_time_constant`` (backward Euler of
      s / (tau s + 1); gamma_des carries the wheel-speed noise). The reference's own dynamics need the yaw
@@ -241,7 +241,7 @@ class VoltageIntegrator:
         self._schedule_exponent = fis.schedule_speed_exponent
         self._integral_limit = (fis.yaw_rate_error_range / fis.yaw_integral_gain if fis.yaw_integral_gain > 0.0
                                 else 0.0)
-        self._reference_ratio = fis.yaw_integral_form == "reference_ratio"
+        self._reference_share = fis.yaw_integral_reference_share
         self._reference_floor = fis.yaw_integral_reference_floor
 
     @property
@@ -258,8 +258,9 @@ class VoltageIntegrator:
 
     def reset(self) -> None:
         """Zero the state of the FIS input shaping: e_f, the integral S [rad] and the reference rate r [rad/s^2]."""
-        self.yaw_error_integral = 0.0  # S [rad] (form reference_ratio: rho gamma_des, the integral term over k_I)
-        self.yaw_integral_ratio = 0.0  # rho [-] (form reference_ratio)
+        self.yaw_error_integral = 0.0  # the integral term over k_I [rad]: S, or with the ratio (1 - w) S + w rho gamma_des
+        self.yaw_error_sum = 0.0  # S [rad]
+        self.yaw_integral_ratio = 0.0  # rho [-]
         self.reference_rate = 0.0  # r [rad/s^2], filtered d(gamma_des)/dt
         self.filtered_error: float | None = None  # e_f [rad/s]; None until the first step (starts at gamma_err)
         self._previous_reference: float | None = None  # gamma_des of the last step [rad/s]
@@ -315,29 +316,36 @@ class VoltageIntegrator:
         if self._yaw_integral_gain == 0.0:
             return scale * (filtered - feedforward_time * self.reference_rate)
         reference = yaw.yaw_rate_reference
-        if self._reference_ratio:  # the integral term follows this step's reference (module docstring)
-            self.yaw_error_integral = self.yaw_integral_ratio * reference
+        self._set_integral_term(reference)  # the ratio's share follows this step's reference (module docstring)
         unclipped = scale * (filtered + self._yaw_integral_gain * self.yaw_error_integral
                              - feedforward_time * self.reference_rate)
         saturated = abs(unclipped) >= self._error_range and unclipped * error > 0.0
         if not saturated:  # conditional integration: no wind-up while the FIS input is clipped
+            # a leaky integral forgets a corner's wind-up (module docstring)
             leak = math.exp(-self.dt / self._integral_leak_time) if self._integral_leak_time > 0.0 else 1.0
-            if self._reference_ratio:
-                self._advance_ratio(error, reference, leak)
-            else:  # a leaky integral forgets a corner's wind-up (module docstring)
-                limit = self._integral_limit
-                self.yaw_error_integral = clamp(self.yaw_error_integral * leak + error * self.dt, -limit, limit)
+            limit = self._integral_limit
+            if self._reference_share < 1.0:
+                self.yaw_error_sum = clamp(self.yaw_error_sum * leak + error * self.dt, -limit, limit)
+            if self._reference_share > 0.0:
+                floor = self._reference_floor
+                ratio = self.yaw_integral_ratio * leak + self.dt * error * reference / (reference**2 + floor**2)
+                bound = limit / max(abs(reference), floor)
+                self.yaw_integral_ratio = clamp(ratio, -bound, bound)
+            self._set_integral_term(reference)
         return scale * (filtered + self._yaw_integral_gain * self.yaw_error_integral
                         - feedforward_time * self.reference_rate)
 
-    def _advance_ratio(self, error: float, reference: float, leak: float) -> None:
-        """rho_k = leak rho_k-1 + dt gamma_err gamma_des / (gamma_des^2 + eps^2), clipped so that |rho gamma_des| <=
-        range / k_I; the integral term rho gamma_des [rad] (form ``reference_ratio``)."""
-        floor = self._reference_floor
-        ratio = self.yaw_integral_ratio * leak + self.dt * error * reference / (reference * reference + floor * floor)
-        limit = self._integral_limit / max(abs(reference), floor)
-        self.yaw_integral_ratio = clamp(ratio, -limit, limit)
-        self.yaw_error_integral = self.yaw_integral_ratio * reference
+    def _set_integral_term(self, reference: float) -> None:
+        """The integral term over k_I [rad]: (1 - w) S + w rho gamma_des (w = ``fis.yaw_integral_reference_share``;
+        w 0 is S itself, bit for bit)."""
+        share = self._reference_share
+        if share == 0.0:
+            self.yaw_error_integral = self.yaw_error_sum
+        elif share == 1.0:
+            self.yaw_error_integral = self.yaw_integral_ratio * reference
+        else:
+            self.yaw_error_integral = ((1.0 - share) * self.yaw_error_sum
+                                       + share * self.yaw_integral_ratio * reference)
 
     def volts_per_ampere(self, speed: float) -> float:
         """Z(v) [ohm]: steady-state motor voltage per ampere of drive current at vehicle speed v [m/s]."""

@@ -177,8 +177,8 @@ class FisParams(ParamGroup):
     reference_feedforward_time: float = spec("s", ge=0.0)  # T_ff: yaw input minus T_ff dgamma_des/dt
     reference_feedforward_speed_exponent: float = spec("-", ge=-2.0, le=4.0)  # q: T_ff (v_s / v)^q
     yaw_integral_leak_time: float = spec("s", ge=0.0)  # tau_S: S decays as exp(-t / tau_S); 0 = a pure integral
-    yaw_integral_form: str = spec("-", choices=("error", "reference_ratio"))  # S, or rho gamma_des (integrator.py)
-    yaw_integral_reference_floor: float = spec("rad/s", gt=0.0)  # eps of the reference_ratio form
+    yaw_integral_reference_share: float = spec("-", ge=0.0, le=1.0)  # w: k_I ((1 - w) S + w rho gamma_des)
+    yaw_integral_reference_floor: float = spec("rad/s", gt=0.0)  # eps of rho' = e gamma_des / (gamma_des^2 + eps^2)
     reference_rate_filter_time_constant: float = spec("s", gt=0.0)  # tau of the dgamma_des/dt filter
     yaw_error_filter_time_constant: float = spec("s", ge=0.0)  # tau_e of the low-pass on gamma_err (0: none)
     slip_pid_weight: float = spec("-", ge=0.0, le=1.0)  # w_s: share of the slip PIDs' volts added under the FIS
