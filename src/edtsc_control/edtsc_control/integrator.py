@@ -257,8 +257,9 @@ class VoltageIntegrator:
         self.reset()
 
     def reset(self) -> None:
-        """Zero the state of the FIS input shaping: e_f, the integral S [rad] and the reference rate r [rad/s^2]."""
-        self.yaw_error_integral = 0.0  # the integral term over k_I [rad]: S, or with the ratio (1 - w) S + w rho gamma_des
+        """Zero the state of the FIS input shaping: e_f, the integrals S [rad] and rho [-], the reference rate r
+        [rad/s^2]."""
+        self.yaw_error_integral = 0.0  # the integral term over k_I [rad]: (1 - w) S + w rho gamma_des
         self.yaw_error_sum = 0.0  # S [rad]
         self.yaw_integral_ratio = 0.0  # rho [-]
         self.reference_rate = 0.0  # r [rad/s^2], filtered d(gamma_des)/dt
