@@ -173,3 +173,20 @@ def test_where_the_baseline_loses_the_car_the_fis_keeps_it(figures, case: str) -
     run = figures["run"]
     assert run(case, "off", 1)["beta_peak_deg"] >= 10.0  # the baseline loses it here (|beta| >= 10 deg)
     assert run(case, "fis", 1)["beta_peak_deg"] < 10.0
+
+
+# --- an option measured against the defaults (docs/CONTROL_DESIGN.md section 14) ----------------------------------
+@pytest.mark.parametrize("case", ["dlc40", "dlc100"])
+def test_a_yaw_integral_that_follows_the_reference_lowers_the_lane_changes_yaw_rate_error(figures, tmp_path,
+                                                                                         case: str) -> None:
+    # fis.yaw_integral_reference_share 1: the integral no longer carries one corner's wind-up into the next,
+    # opposite one. Measured (seed 1): dlc40 86.3 -> 88.1 %, dlc100 77.9 -> 80.9 % yaw RMS reduction, i.e. the
+    # FIS's own error RMS 13 % lower on each; without new oscillation
+    scenario, overrides = CASES[case]
+    config = run_config(scenario=scenario, mode="fis", seed=1,
+                        overrides=[*overrides, "fis.yaw_integral_reference_share=1"])
+    assert run_inprocess(config, out=tmp_path / "bag").complete
+    ratio = _figures(tmp_path / "bag", scenario)
+    run = figures["run"]
+    assert ratio["yaw_rms"] < 0.95 * run(case, "fis", 1)["yaw_rms"]
+    assert ratio["oscillation"] <= run(case, "off", 1)["oscillation"]
