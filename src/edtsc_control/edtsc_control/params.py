@@ -66,7 +66,11 @@ class YawControllerParams(ParamGroup):
     # v of eqs 23-24: the torque observer's estimate or the front wheels' kinematics (yaw_controller.py, step 1)
     speed_source: str = spec("-", choices=("traction_estimate", "front_wheels"))
     # gamma of eqs 23 and 45: the IMU reading, or minus the lateral estimator's learnt gyro offset (yaw_controller.py)
-    yaw_rate_source: str = spec("-", choices=("offset_compensated", "imu"))
+    yaw_rate_source: str = spec("-", choices=("offset_compensated", "imu", "observer_blend"))
+    # observer_blend: w = w_0 clamp((a_end - |a_y|) / (a_end - a_start), 0, 1) of the body-slip observer's gamma^
+    observer_blend_weight: float = spec("-", ge=0.0, le=1.0)  # w_0, the observer's share in the linear range
+    observer_blend_lateral_acceleration_start: float = spec("m/s^2", ge=0.0)  # |a_y| where w starts to fall
+    observer_blend_lateral_acceleration_end: float = spec("m/s^2", gt=0.0)  # |a_y| from which w = 0 (the gyro)
 
     def validate(self, prefix: str) -> None:
         if not self.cornering_stiffness_min < self.cornering_stiffness_max:
@@ -75,6 +79,9 @@ class YawControllerParams(ParamGroup):
             value = getattr(self, name)
             if not self.cornering_stiffness_min <= value <= self.cornering_stiffness_max:
                 raise ParameterError(f"{prefix}.{name}: must lie within the accepted cornering-stiffness range")
+        if not self.observer_blend_lateral_acceleration_start < self.observer_blend_lateral_acceleration_end:
+            raise ParameterError(f"{prefix}.observer_blend_lateral_acceleration_end: must be > "
+                                 "observer_blend_lateral_acceleration_start")
 
 
 @dataclass(frozen=True)

@@ -21,6 +21,15 @@ Per 5 ms step (paper Fig. 5a, label TSC):
    raw reading. Beyond the paper (it takes gamma as measured): a loop with integral action drives the *measured*
    rate onto gamma_des, so a gyro bias b leaves the true rate b off the reference; the sensor model's 0.002 rad/s
    is 17 % of dlc100's baseline error (docs/CONTROL_DESIGN.md, section 5). A non-finite offset is not applied.
+   ``observer_blend`` (beyond the paper): the offset-compensated rate gamma_c blended with the body-slip
+   observer's model-based gamma^ (``LateralEstimate.yaw_rate``, eqs 34-35), gamma = gamma_c + w (gamma^ -
+   gamma_c), w = w_0 clamp((a_end - |a_y|) / (a_end - a_start), 0, 1) on the measured lateral acceleration
+   (``observer_blend_weight`` w_0, ``observer_blend_lateral_acceleration_start`` / ``_end``). Why: gamma^ has a
+   third less noise than the gyro and no lag in the tyres' linear range (dlc100: 0.0021 against 0.0031 rad/s
+   RMS of error), and the loop's gain at speed is noise-limited; but at the limit the linear model's
+   yaw-acceleration error biases it (+0.018 rad/s in the track's 0.8 g corners), so the weight falls to the
+   gyro there. An invalid or non-finite gamma^, or a non-finite a_y, gives gamma_c (docs/CONTROL_DESIGN.md,
+   section 15).
 5. N_z = w N_t - K_p gamma_err - K_i S, with N_t of eq. 23 from the estimated beta, C_f, C_r and the measured
    gamma (w = ``lateral_moment_compensation``, 1 in the paper) and S = integral of gamma_err dt (backward Euler,
    S_k = S_k-1 + gamma_err,k dt). With w = 1 eq. 22 (I dgamma/dt = N_z - N_t) becomes I dgamma/dt = -K_p gamma_err
@@ -87,7 +96,10 @@ class YawController:
         self._mu = yaw.friction_coefficient
         self._min_speed = yaw.min_speed
         self._speed_from_traction = yaw.speed_source == "traction_estimate"
-        self._compensate_gyro_offset = yaw.yaw_rate_source == "offset_compensated"
+        self._compensate_gyro_offset = yaw.yaw_rate_source in ("offset_compensated", "observer_blend")
+        self._blend_weight = yaw.observer_blend_weight if yaw.yaw_rate_source == "observer_blend" else 0.0
+        self._blend_end = yaw.observer_blend_lateral_acceleration_end
+        self._blend_span = yaw.observer_blend_lateral_acceleration_end - yaw.observer_blend_lateral_acceleration_start
         self._min_stability_factor = -self._wheelbase / yaw.critical_speed_min**2
         self._c_min = yaw.cornering_stiffness_min
         self._c_max = yaw.cornering_stiffness_max
@@ -143,6 +155,16 @@ class YawController:
                                              wheelbase=self._wheelbase)
         return math.nan
 
+    def measured_yaw_rate(self, imu: ImuReading, lateral: LateralEstimate) -> float:
+        """gamma [rad/s] of eqs 23 and 45 by ``yaw_rate_source`` (step 4 of the module docstring)."""
+        gamma = imu.yaw_rate
+        if self._compensate_gyro_offset and math.isfinite(lateral.yaw_rate_offset):
+            gamma -= lateral.yaw_rate_offset
+        if self._blend_weight > 0.0 and lateral.valid and math.isfinite(lateral.yaw_rate) and math.isfinite(imu.ay):
+            weight = self._blend_weight * clamp((self._blend_end - abs(imu.ay)) / self._blend_span, 0.0, 1.0)
+            gamma += weight * (lateral.yaw_rate - gamma)
+        return gamma
+
     def step(self, imu: ImuReading, driver: DriverInput, wheels: WheelSpeeds, lateral: LateralEstimate,
              traction: TractionEstimate) -> YawControl:
         """One control step of the direct yaw-moment control (paper Fig. 5a; steps 1-6 of the module docstring).
@@ -151,7 +173,7 @@ class YawController:
         ----------
         imu : ImuReading
             ``yaw_rate`` gamma [rad/s] about +z (REP 103), less ``lateral.yaw_rate_offset`` with
-            ``yaw_rate_source`` ``offset_compensated``; ``ax``, ``ay`` [m/s^2] are not used.
+            ``yaw_rate_source`` ``offset_compensated``; ``ay`` [m/s^2] schedules ``observer_blend``; ``ax`` is not used.
         driver : DriverInput
             ``steering_angle`` delta [rad], road-wheel angle, + to the left.
         wheels : WheelSpeeds
@@ -172,9 +194,7 @@ class YawController:
             with eq. 23's compensation, |N_z| <= ``max_yaw_moment``); the last output again for a non-finite
             input (counted in :attr:`rejected_inputs`).
         """
-        gamma = imu.yaw_rate
-        if self._compensate_gyro_offset and math.isfinite(lateral.yaw_rate_offset):
-            gamma -= lateral.yaw_rate_offset
+        gamma = self.measured_yaw_rate(imu, lateral)
         delta = driver.steering_angle
         speed = self.speed(traction, wheels, gamma) if math.isfinite(gamma) else math.nan
         if not (math.isfinite(speed) and math.isfinite(delta)):
