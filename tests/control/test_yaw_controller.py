@@ -285,3 +285,40 @@ def test_a_non_finite_gyro_offset_is_not_applied():
                                             wheels_for(speed, gamma), lateral, traction_for(speed))
     assert out.yaw_rate_error == step(YawController(PARAMS, dt=DT), speed=speed, delta=delta,
                                       gamma=gamma).yaw_rate_error
+
+
+BLEND = with_yaw(yaw_rate_source="observer_blend", observer_blend_weight=0.7,
+                 observer_blend_lateral_acceleration_start=4.0, observer_blend_lateral_acceleration_end=7.0)
+
+
+@pytest.mark.parametrize(("ay", "weight"), [(0.0, 0.7), (-3.9, 0.7), (5.5, 0.35), (-5.5, 0.35), (7.0, 0.0),
+                                            (9.0, 0.0)])
+def test_the_observer_blend_weights_the_observers_yaw_rate_by_the_lateral_acceleration(ay, weight):
+    # gamma = gamma_c + w (gamma^ - gamma_c), w = w_0 clamp((a_end - |a_y|) / (a_end - a_start), 0, 1):
+    # w_0 in the linear range, linear to 0 at a_end, the offset-compensated gyro alone beyond
+    gyro, offset, observer = 0.112, 0.002, 0.1
+    lateral = LateralEstimate(0.0, observer, CF, CR, 0.0, 0.0, yaw_rate_offset=offset)
+    gamma = YawController(BLEND, dt=DT).measured_yaw_rate(ImuReading(gyro, 0.0, ay), lateral)
+    compensated = gyro - offset
+    assert gamma == pytest.approx(compensated + weight * (observer - compensated), abs=1e-15)
+
+
+@pytest.mark.parametrize("lateral", [
+    LateralEstimate(0.0, 0.1, CF, CR, 0.0, 0.0, valid=False),  # held by the estimator: stale
+    LateralEstimate(0.0, math.nan, CF, CR, 0.0, 0.0),
+])
+def test_the_observer_blend_falls_back_to_the_compensated_gyro_on_an_unusable_estimate(lateral):
+    controller = YawController(BLEND, dt=DT)
+    assert controller.measured_yaw_rate(ImuReading(0.12, 0.0, 1.0), lateral) == 0.12
+    usable = LateralEstimate(0.0, 0.1, CF, CR, 0.0, 0.0)
+    assert controller.measured_yaw_rate(ImuReading(0.12, 0.0, math.nan), usable) == 0.12  # no a_y: no weight
+
+
+def test_the_observer_blend_needs_its_acceleration_window_in_order():
+    from edtsc_common.config import load_config
+    from edtsc_common.errors import ParameterError
+
+    values = {key: item.value for key, item in load_config().items()}
+    values["yaw_controller.observer_blend_lateral_acceleration_end"] = 3.0
+    with pytest.raises(ParameterError, match=r"yaw_controller\.observer_blend_lateral_acceleration_end"):
+        ControlParams.from_values(values)
