@@ -118,21 +118,22 @@ def test_no_oscillation_above_3_hz_beyond_the_baselines(figures, case: str) -> N
 
 @pytest.mark.parametrize("case", ["dlc40", "dlc100"])
 def test_lane_change_yaw_rate_error_peak_reduction_of_at_least_60_percent(figures, case: str) -> None:
-    # met on the lane changes: dlc40 76.6 %, dlc100 74.5 % with the gains of the 2026-12-17 re-tune
-    # (config/control.yaml, docs/CONTROL_DESIGN.md section 10); not on track, 54.5 %
+    # met on the lane changes: dlc40 74.4 %, dlc100 73.1 % with the gains of the 2026-12-17 re-tune and the
+    # observer blend (config/control.yaml, docs/CONTROL_DESIGN.md sections 10 and 15); not on track, 52.1 %
     assert _reduction(figures, case, "yaw_peak") >= 60.0
 
 
 @pytest.mark.parametrize("case", ["track", "dlc40", "dlc100"])
 def test_yaw_rate_error_rms_reduction_of_at_least_70_percent(figures, case: str) -> None:
-    # issue 12 asks for 85 %, met on dlc40 only (next test). The defaults reach 74.6 / 86.3 / 77.9 % (track,
-    # dlc40, dlc100: docs/CONTROL_DESIGN.md section 10); 67.7 / 74.2 / 64.5 % before the gyro offset compensation,
-    # the feedforward's speed schedule and the re-tunes: a regression guard with a margin, not the issue's target
+    # issue 12 asks for 85 %, met on dlc40 only (next test). The defaults reach 77.7 / 90.3 / 82.1 % (track,
+    # dlc40, dlc100: docs/CONTROL_DESIGN.md section 15; 74.6 / 86.3 / 77.9 % before the observer blend,
+    # 67.7 / 74.2 / 64.5 % before the gyro offset compensation, the feedforward's speed schedule and the re-tunes):
+    # a regression guard with a margin, not the issue's target
     assert _reduction(figures, case, "yaw_rms") >= 70.0
 
 
 def test_dlc40_yaw_rate_error_rms_reduction_of_at_least_85_percent(figures) -> None:
-    # the issue's target, met on dlc40 (86.3 % at seed 1, 85.8-86.9 % over seeds 1-10); not on track or dlc100
+    # the issue's target, met on dlc40 (90.3 % at seed 1, 89.9-90.4 % over seeds 1-10); not on track or dlc100
     assert _reduction(figures, "dlc40", "yaw_rms") >= 85.0
 
 
@@ -175,18 +176,21 @@ def test_where_the_baseline_loses_the_car_the_fis_keeps_it(figures, case: str) -
     assert run(case, "fis", 1)["beta_peak_deg"] < 10.0
 
 
-# --- an option measured against the defaults (docs/CONTROL_DESIGN.md section 14) ----------------------------------
+# --- an option measured against the gyro-only yaw rate (docs/CONTROL_DESIGN.md section 14) ------------------------
 @pytest.mark.parametrize("case", ["dlc40", "dlc100"])
 def test_a_yaw_integral_that_follows_the_reference_lowers_the_lane_changes_yaw_rate_error(figures, tmp_path,
                                                                                          case: str) -> None:
     # fis.yaw_integral_reference_share 1: the integral no longer carries one corner's wind-up into the next,
-    # opposite one. Measured (seed 1): dlc40 86.3 -> 88.1 %, dlc100 77.9 -> 80.9 % yaw RMS reduction, i.e. the
-    # FIS's own error RMS 13 % lower on each; without new oscillation
+    # opposite one. Measured (seed 1) with yaw_controller.yaw_rate_source offset_compensated, the default when
+    # it was studied: dlc40 86.3 -> 88.1 %, dlc100 77.9 -> 80.9 % yaw RMS reduction, i.e. the FIS's own error RMS
+    # 13 % lower on each, without new oscillation. (On top of today's observer blend it adds nothing: section 14.)
     scenario, overrides = CASES[case]
-    config = run_config(scenario=scenario, mode="fis", seed=1,
-                        overrides=[*overrides, "fis.yaw_integral_reference_share=1"])
-    assert run_inprocess(config, out=tmp_path / "bag").complete
-    ratio = _figures(tmp_path / "bag", scenario)
-    run = figures["run"]
-    assert ratio["yaw_rms"] < 0.95 * run(case, "fis", 1)["yaw_rms"]
-    assert ratio["oscillation"] <= run(case, "off", 1)["oscillation"]
+    gyro = "yaw_controller.yaw_rate_source=offset_compensated"
+    out = {}
+    for share in (0, 1):
+        config = run_config(scenario=scenario, mode="fis", seed=1,
+                            overrides=[*overrides, gyro, f"fis.yaw_integral_reference_share={share}"])
+        assert run_inprocess(config, out=tmp_path / f"bag{share}").complete
+        out[share] = _figures(tmp_path / f"bag{share}", scenario)
+    assert out[1]["yaw_rms"] < 0.95 * out[0]["yaw_rms"]
+    assert out[1]["oscillation"] <= figures["run"](case, "off", 1)["oscillation"]
