@@ -7,13 +7,13 @@ the observer's tyre relaxation (lateral.py, BodySlipObserver) the track read 13.
 steering) within 10 % of the baseline's yaw-rate error RMS of the ground-truth reference, the estimator's share of
 the yaw controller's reference error, and the issue's criterion itself: the yaw controller's own reference
 (/control/yaw, with its speed from the torque observer) within 10 % of that RMS, on track, dlc40 and skidpad
-off. Not asserted because not met (docs/ESTIMATOR_ACCURACY.md, 2026-12-16 evening, with the numbers): both
-reference figures on dlc100 (17.4 / 12.9 %: a 1 % C_f error is 10.6 % there), skidpad fis (27 / 24 %: C_f 3.9 %
-high after the turn-in, where 1 % is 10.3 %), mu_jump (17-25 %: the wet stiffness is not found), sine_dwell
-(16-22 %: the controller's friction bound |gamma_des| <= mu g / v, which the ground truth's eq. 24 has not; 1-3 %
-without it), sine_dwell fis body slip (0.73 deg at 9 deg of body slip), and the runs
-where the car spins (mode off on sine_dwell and mu_jump, split_mu in both modes), where no bicycle-model estimate
-is meaningful. Each run takes 5-25 s: @pytest.mark.long.
+off, and since the yaw controller's observer blend (2026-12-17, docs/CONTROL_DESIGN.md section 15) skidpad fis
+too (27 / 24 % before it). Not asserted because not met (docs/ESTIMATOR_ACCURACY.md, 2026-12-16 evening, with
+the numbers): both reference figures on dlc100 (17.4 / 12.9 %: a 1 % C_f error is 10.6 % there), mu_jump
+(17-25 %: the wet stiffness is not found), sine_dwell (16-22 %: the controller's friction bound |gamma_des| <=
+mu g / v, which the ground truth's eq. 24 has not; 1-3 % without it), sine_dwell fis body slip (0.73 deg at
+9 deg of body slip), and the runs where the car spins (mode off on sine_dwell and mu_jump, split_mu in both
+modes), where no bicycle-model estimate is meaningful. Each run takes 5-25 s: @pytest.mark.long.
 """
 
 from __future__ import annotations
@@ -41,24 +41,25 @@ def _baseline_yaw_rate_error(scenario: str) -> float:
 @pytest.mark.long
 @pytest.mark.parametrize(("scenario", "mode"), CASES)
 def test_closed_loop_stiffnesses_and_body_slip_meet_the_targets(scenario, mode):
-    """Measured (front / rear median, body slip RMS): track 3.4 / 3.3 %, 0.05 deg (off), 3.0 / 3.0 %, 0.05 deg
-    (fis); dlc40 1.0 / 0.2 % (both); dlc100 2.1 / 3.9 %, 2.2 / 4.0 %; skidpad 4.0 / 5.5 %, 3.9 / 1.6 %
-    (0.19 / 0.13 deg)."""
+    """Measured (front / rear median, body slip RMS): track 3.4 / 3.3 %, 0.05 deg (off), 2.9 / 2.6 %, 0.05 deg
+    (fis); dlc40 1.0 / 0.2 % (off), 1.1 / 0.3 % (fis); dlc100 2.1 / 3.9 %, 2.2 / 4.0 %; skidpad 4.0 / 5.5 %,
+    3.6 / 3.7 % (0.19 / 0.16 deg). The fis figures with the observer blend of 2026-12-17."""
     run = run_closed_loop(scenario, mode)
     assert run.valid.all()
     assert (second_half_median_stiffness_errors(run) < 0.10).all()
     assert body_slip_rms_error_deg(run) < 0.5
 
 
-CRITERION_MET = [("track", "off"), ("track", "fis"), ("dlc40", "off"), ("dlc40", "fis"), ("skidpad", "off")]
+CRITERION_MET = [("track", "off"), ("track", "fis"), ("dlc40", "off"), ("dlc40", "fis"), ("skidpad", "off"),
+                 ("skidpad", "fis")]
 
 
 @pytest.mark.long
 @pytest.mark.parametrize(("scenario", "mode"), CRITERION_MET)
 def test_reference_from_the_estimated_stiffnesses_is_within_a_tenth_of_the_baseline_error(scenario, mode):
     """Eq. 24 with the estimated stiffnesses against the ground truth's (both with the true speed and steering):
-    measured 6.4 / 6.3 % (track off / fis), 2.1 / 2.6 % (dlc40), 3.4 % (skidpad off) of the baseline's yaw-rate
-    error RMS; before the relaxation fix track read 9.9 %."""
+    measured 6.4 / 6.3 % (track off / fis), 2.1 / 2.1 % (dlc40), 3.4 / 8.6 % (skidpad) of the baseline's yaw-rate
+    error RMS; before the relaxation fix track read 9.9 %, skidpad fis 27 % before the observer blend."""
     run = run_closed_loop(scenario, mode)
     assert estimated_stiffness_reference_error_rms(run) <= 0.10 * _baseline_yaw_rate_error(scenario)
 
@@ -68,7 +69,8 @@ def test_reference_from_the_estimated_stiffnesses_is_within_a_tenth_of_the_basel
 def test_yaw_controllers_reference_is_within_a_tenth_of_the_baseline_error(scenario, mode):
     """The issue's criterion on the yaw controller's own gamma_des (/control/yaw: eq. 24 with the estimated
     stiffnesses, the torque observer's speed, the friction bound) against the ground truth's, seed 1: measured
-    7.1 / 7.1 % (track off / fis), 1.9 / 2.7 % (dlc40), 5.7 % (skidpad off) of the baseline's yaw-rate error RMS;
-    with the front wheels' speed, before, track read 22-23 % and skidpad 36-38 %."""
+    7.1 / 6.6 % (track off / fis), 1.9 / 2.2 % (dlc40), 5.7 / 6.1 % (skidpad) of the baseline's yaw-rate error
+    RMS; with the front wheels' speed, before, track read 22-23 % and skidpad 36-38 %; skidpad fis 24 % before the
+    observer blend."""
     run = run_closed_loop(scenario, mode)
     assert reference_error_rms(run) <= 0.10 * _baseline_yaw_rate_error(scenario)
