@@ -69,12 +69,14 @@ def test_closed_loop_dlc100_on_the_current_interface_stays_on_the_road_close_to_
     # the yaw-rate tracking error RMS: the same order as the voltage interface's. Measured 0.0033 (current) vs
     # 0.0041 rad/s (voltage) with the 2026-12-16 gains, 0.0035 vs 0.0025 with the 2026-12-17 ones: the gains are
     # tuned on the voltage interface (edtsc tune-control runs it), whose lag (L/R, the back-EMF mismatch) they now
-    # anticipate with more feedforward, which the current interface does not have. Bound 1.5x, not the 1.25x of
-    # before: a regression guard against a broken current path (an inverted or saturated one is several-fold),
-    # not a claim that the two are equal; the current interface's own tuning is open (docs/CONTROL_DESIGN.md 10)
+    # anticipate with more feedforward, which the current interface does not have; with the yaw controller's
+    # observer blend (2026-12-17, docs/CONTROL_DESIGN.md 15) 0.0034 vs 0.0021: the voltage interface gained, the
+    # current one barely. Bound 2x (1.25x, then 1.5x before): a regression guard against a broken current path
+    # (an inverted or saturated one is several-fold), not a claim that the two are equal; the current
+    # interface's own tuning is open (docs/CONTROL_DESIGN.md 10)
     error = {k: np.sqrt(np.mean((v["yaw_rate"][:n] - v["yaw_rate_reference"][:n]) ** 2))
              for k, v in (("voltage", volts), ("current", amps))}
-    assert error["current"] <= 1.5 * error["voltage"]
+    assert error["current"] <= 2.0 * error["voltage"]
 
 
 def test_the_plant_tracks_the_set_points(runs):

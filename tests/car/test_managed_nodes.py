@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import pytest
@@ -164,7 +165,8 @@ def test_a_gain_change_keeps_the_yaw_pis_integral_which_goes_on_with_the_new_gai
         node.receive("imu", k * STEP_NS, W.ImuReading(yaw_rate=error, ax=0.0, ay=0.0))
         node.receive("driver", k * STEP_NS, W.DriverInput(0.0, 0.3, 100.0))
         node.receive("wheels", k * STEP_NS, W.WheelSpeeds(omega, omega, omega, omega))
-        node.receive("lateral", k * STEP_NS, W.WARM_UP_LATERAL)
+        # the observer's yaw rate agrees with the gyro (the default yaw_rate_source blends the two)
+        node.receive("lateral", k * STEP_NS, dataclasses.replace(W.WARM_UP_LATERAL, yaw_rate=error))
         node.receive("traction", k * STEP_NS, W.TractionEstimate(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 20.0))
 
     for k in range(20):

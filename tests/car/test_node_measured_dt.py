@@ -3,6 +3,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import pytest
 import rclpy
 
@@ -35,7 +37,8 @@ def _drive(node: CoreNode, stamps: list[int], error: float) -> None:
         node.receive("driver", stamp, W.DriverInput(steering_angle=0.0, throttle=0.3, voltage_demand=100.0))
         node.receive("wheels", stamp, W.WheelSpeeds(omega, omega, omega, omega))
         node.receive("traction", stamp, W.TractionEstimate(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 20.0))
-        node.receive("lateral", stamp, W.WARM_UP_LATERAL)
+        # the observer's yaw rate agrees with the gyro (the default yaw_rate_source blends the two)
+        node.receive("lateral", stamp, dataclasses.replace(W.WARM_UP_LATERAL, yaw_rate=error))
 
 
 def test_latest_steps_integrate_over_the_measured_stamps(ros):

@@ -56,7 +56,7 @@ def test_the_yaw_pi_keeps_its_integral_and_uses_the_new_gain_from_the_next_step(
 
     def step(core):
         return core.step(ImuReading(0.01, 0.0, 0.0), DriverInput(0.0, 0.3, 100.0), WheelSpeeds(*(omega,) * 4),
-                         LateralEstimate(0.0, 0.0, 20000.0, 20000.0, 0.0, 0.0), TractionEstimate(
+                         LateralEstimate(0.0, 0.01, 20000.0, 20000.0, 0.0, 0.0), TractionEstimate(
                              0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 20.0))
 
     live.reset()
