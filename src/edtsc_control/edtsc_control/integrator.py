@@ -259,7 +259,6 @@ class VoltageIntegrator:
     def reset(self) -> None:
         """Zero the state of the FIS input shaping: e_f, the integrals S [rad] and rho [-], the reference rate r
         [rad/s^2]."""
-        self.yaw_error_integral = 0.0  # the integral term over k_I [rad]: (1 - w) S + w rho gamma_des
         self.yaw_error_sum = 0.0  # S [rad]
         self.yaw_integral_ratio = 0.0  # rho [-]
         self.reference_rate = 0.0  # r [rad/s^2], filtered d(gamma_des)/dt
@@ -317,7 +316,6 @@ class VoltageIntegrator:
         if self._yaw_integral_gain == 0.0:
             return scale * (filtered - feedforward_time * self.reference_rate)
         reference = yaw.yaw_rate_reference
-        self._set_integral_term(reference)  # the ratio's share follows this step's reference (module docstring)
         unclipped = scale * (filtered + self._yaw_integral_gain * self.yaw_error_integral
                              - feedforward_time * self.reference_rate)
         saturated = abs(unclipped) >= self._error_range and unclipped * error > 0.0
@@ -332,21 +330,21 @@ class VoltageIntegrator:
                 ratio = self.yaw_integral_ratio * leak + self.dt * error * reference / (reference**2 + floor**2)
                 bound = limit / max(abs(reference), floor)
                 self.yaw_integral_ratio = clamp(ratio, -bound, bound)
-            self._set_integral_term(reference)
         return scale * (filtered + self._yaw_integral_gain * self.yaw_error_integral
                         - feedforward_time * self.reference_rate)
 
-    def _set_integral_term(self, reference: float) -> None:
-        """The integral term over k_I [rad]: (1 - w) S + w rho gamma_des (w = ``fis.yaw_integral_reference_share``;
-        w 0 is S itself, bit for bit)."""
+    @property
+    def yaw_error_integral(self) -> float:
+        """The integral term over k_I [rad] at this step's reference: (1 - w) S + w rho gamma_des (w =
+        ``fis.yaw_integral_reference_share``; w 0 is S itself, bit for bit), so the ratio's share follows the
+        reference (module docstring)."""
         share = self._reference_share
         if share == 0.0:
-            self.yaw_error_integral = self.yaw_error_sum
-        elif share == 1.0:
-            self.yaw_error_integral = self.yaw_integral_ratio * reference
-        else:
-            self.yaw_error_integral = ((1.0 - share) * self.yaw_error_sum
-                                       + share * self.yaw_integral_ratio * reference)
+            return self.yaw_error_sum
+        reference = 0.0 if self._previous_reference is None else self._previous_reference
+        if share == 1.0:
+            return self.yaw_integral_ratio * reference
+        return (1.0 - share) * self.yaw_error_sum + share * self.yaw_integral_ratio * reference
 
     def volts_per_ampere(self, speed: float) -> float:
         """Z(v) [ohm]: steady-state motor voltage per ampere of drive current at vehicle speed v [m/s]."""
